@@ -1,0 +1,66 @@
+"""Installs handshake_ros with pip (no ROS needed) or colcon (ament_python)."""
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+package_name = 'handshake_ros'
+
+
+def share_files(folder):
+    """Every file under a data folder, grouped by sub-folder for data_files."""
+    groups = {}
+    for path in glob(os.path.join(folder, '**', '*'), recursive=True):
+        if os.path.isfile(path):
+            target = os.path.join('share', package_name, os.path.dirname(path))
+            groups.setdefault(target, []).append(path)
+    return sorted(groups.items())
+
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    description='Human-like hand reaching for robot handshakes, learnt from '
+                'human-human skeleton recordings (ROS 2 Jazzy).',
+    long_description=open('README.md', encoding='utf-8').read(),
+    long_description_content_type='text/markdown',
+    license='Apache-2.0',
+    python_requires='>=3.10,<3.13',
+    packages=find_packages(include=[package_name, package_name + '.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        *share_files('launch_scripts'),
+        *share_files('config'),
+        *share_files('urdf'),
+        *share_files('models'),
+    ],
+    install_requires=[
+        'numpy>=1.26,<3',
+        'scipy>=1.14',
+        'torch>=2.2',
+        'pin>=2.7',
+        'example-robot-data>=4.1',
+        'pybullet>=3.2.6',
+        'rosbags>=0.10',
+        'pyyaml>=6.0',
+        'matplotlib>=3.8',
+        'tqdm>=4.66',
+    ],
+    extras_require={
+        'test': [
+            'pytest>=8',
+            'hypothesis>=6.100',
+            'flake8>=7',
+            'flake8-quotes>=3.4',
+            'flake8-import-order>=0.18',
+        ],
+    },
+    tests_require=['pytest'],
+    zip_safe=False,
+    entry_points={
+        'console_scripts': [
+            'handshake = handshake_ros.cli.main:main',
+        ],
+    },
+)

@@ -1,0 +1,62 @@
+"""A person's body frame (DESIGN.md section 4): origin SpineBase, x forward, y left, z up.
+
+The LSTM sees the partner in this frame fixed at the start of an episode, so it has
+to be estimated robustly: from the median joint positions of several frames, not
+from one noisy frame.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from handshake_ros.core.kinect_joints import UPPER
+
+#: Frames used by default to estimate a body frame (1/3 s at 30 fps).
+DEFAULT_FRAME_WINDOW = 10
+
+
+@dataclass(frozen=True)
+class BodyFrame:
+    """Rigid frame of a person; `rotation` columns are the body axes in the source frame."""
+
+    origin: np.ndarray
+    rotation: np.ndarray
+
+    def to_body(self, points):
+        """Express points (..., 3) given in the source frame in the body frame."""
+        return (np.asarray(points, dtype=float) - self.origin) @ self.rotation
+
+    def from_body(self, points):
+        """Inverse of `to_body`."""
+        return np.asarray(points, dtype=float) @ self.rotation.T + self.origin
+
+
+def body_axes(spine_base, spine_shoulder, shoulder_left, shoulder_right):
+    """Orthonormal right-handed axes (x forward, y left, z up) from four joints."""
+    y = np.asarray(shoulder_left, float) - np.asarray(shoulder_right, float)
+    spine = np.asarray(spine_shoulder, float) - np.asarray(spine_base, float)
+    x = np.cross(y, spine)
+    for name, v in (('shoulder axis', y), ('spine', spine), ('forward axis', x)):
+        if not np.all(np.isfinite(v)) or np.linalg.norm(v) < 1e-6:
+            raise ValueError(f'cannot build a body frame: degenerate {name} {v}')
+    x = x / np.linalg.norm(x)
+    y = y - x * (x @ y)
+    y = y / np.linalg.norm(y)
+    z = np.cross(x, y)
+    return np.column_stack([x, y, z])
+
+
+def estimate_body_frame(upper_body, window=DEFAULT_FRAME_WINDOW):
+    """Body frame from the median of the first `window` frames of (T, 15, 3) joints.
+
+    The median over frames rejects single-frame tracking glitches; only trunk joints
+    are used, since they barely move while the arm starts to reach.
+    """
+    joints = np.asarray(upper_body, dtype=float)
+    if joints.ndim == 2:
+        joints = joints[None]
+    if joints.ndim != 3 or joints.shape[1:] != (len(UPPER), 3) or len(joints) == 0:
+        raise ValueError(f'expected (T, {len(UPPER)}, 3) upper-body joints, got {joints.shape}')
+    median = np.median(joints[:max(1, int(window))], axis=0)
+    rotation = body_axes(median[UPPER['SpineBase']], median[UPPER['SpineShoulder']],
+                         median[UPPER['ShoulderLeft']], median[UPPER['ShoulderRight']])
+    return BodyFrame(origin=median[UPPER['SpineBase']].copy(), rotation=rotation)

@@ -1,0 +1,109 @@
+import json
+
+import numpy as np
+import pytest
+
+from handshake_ros.core.kinect_joints import KINECT
+from handshake_ros.ntu.file_names import parse_ntu_name
+from handshake_ros.ntu.skeleton_file import read_skeleton
+from handshake_ros.synth.anthropometry import sample_person
+from handshake_ros.synth.corpus import plan_corpus, SynthSettings, write_corpus
+from handshake_ros.synth.defects import DEFECT_KINDS
+from handshake_ros.synth.handshake_scene import FPS, sample_scene, simulate_person
+
+
+def scenes(count, hand='right'):
+    for seed in range(count):
+        rng = np.random.default_rng(seed)
+        people = [sample_person(rng, rng.uniform(1.5, 1.95)) for _ in range(2)]
+        scene = sample_scene(rng, *people, hand=hand)
+        yield scene, [simulate_person(plan, scene)[0] for plan in scene.people]
+
+
+def bone(world, a, b):
+    return np.linalg.norm(world[:, KINECT[a]] - world[:, KINECT[b]], axis=1)
+
+
+@pytest.mark.parametrize('hand', ['right', 'left'])
+def test_people_reach_the_meeting_point_with_a_rigid_arm_model(hand):
+    suffix = 'Right' if hand == 'right' else 'Left'
+    for scene, worlds in scenes(8, hand):
+        for plan, world in zip(scene.people, worlds):
+            person = plan.person
+            assert bone(world, 'Shoulder' + suffix, 'Elbow' + suffix) == pytest.approx(
+                person.upper_arm, abs=1e-9)
+            assert bone(world, 'Elbow' + suffix, 'Wrist' + suffix) == pytest.approx(
+                person.forearm, abs=1e-9)
+            hand_at_contact = world[scene.contact, KINECT['Hand' + suffix]]
+            target = scene.meeting_point + plan.hand_offset
+            assert np.linalg.norm(hand_at_contact - target) < 1e-3
+            # Idle before onset: only sway moves the hand.
+            idle = world[:plan.onset + 1, KINECT['Hand' + suffix]]
+            assert np.linalg.norm(idle - idle[0], axis=1).max() < 0.03
+            duration = (scene.contact - plan.onset) / FPS
+            assert 0.6 - 1e-9 <= duration <= 1.5 + 1e-9
+        initiator, responder = scene.people
+        assert initiator.onset < responder.onset
+        pelvis_gap = np.linalg.norm(worlds[0][0, 0, :2] - worlds[1][0, 0, :2])
+        assert 0.75 < pelvis_gap < 1.5
+
+
+def test_motion_is_smooth_and_retracts_to_rest():
+    for scene, worlds in scenes(5):
+        for plan, world in zip(scene.people, worlds):
+            hand = world[:, KINECT['HandRight']]
+            step = np.linalg.norm(np.diff(hand, axis=0), axis=1)
+            assert step.max() < 0.12  # < 3.6 m/s
+            assert np.linalg.norm(hand[-1] - hand[0]) < 0.05
+
+
+def test_corpus_is_deterministic_and_named_like_ntu(tmp_path):
+    settings = SynthSettings(count=6, seed=4)
+    first = write_corpus(tmp_path / 'a', settings)
+    second = write_corpus(tmp_path / 'b', settings)
+    assert first == second
+    names = sorted(p.name for p in (tmp_path / 'a').glob('*.skeleton'))
+    assert names == sorted(first['files'])
+    for name in names:
+        assert (tmp_path / 'a' / name).read_bytes() == (tmp_path / 'b' / name).read_bytes()
+        assert parse_ntu_name(name).action == 58
+    other = write_corpus(tmp_path / 'c', SynthSettings(count=6, seed=5))
+    assert other['files'] != first['files']
+
+
+def test_defects_are_spread_and_clean_has_none():
+    kinds = [kind for _, kind in plan_corpus(SynthSettings(count=12, seed=0,
+                                                           defect_share=0.5))]
+    assert sorted(k for k in kinds if k != 'none') == sorted(DEFECT_KINDS)
+    clean = plan_corpus(SynthSettings(count=20, seed=0, clean=True))
+    assert {kind for _, kind in clean} == {'none'}
+    fields = [f for f, _ in plan_corpus(SynthSettings(count=60, seed=1))]
+    assert len(set(fields)) == 60
+    assert len({f[2] for f in fields}) == 20 and {f[1] for f in fields} == {1, 2, 3}
+
+
+def test_manifest_matches_the_files(tmp_path):
+    manifest = write_corpus(tmp_path, SynthSettings(count=4, seed=2, defect_share=0.0))
+    assert json.loads((tmp_path / 'manifest.json').read_text()) == manifest
+    for name, truth in manifest['files'].items():
+        recording = read_skeleton(tmp_path / name)
+        assert len(recording.frames) == truth['frames']
+        first = recording.frames[0].bodies
+        assert first[truth['initiator']['body_index']].body_id == truth['initiator']['body_id']
+        assert first[truth['responder']['body_index']].body_id == truth['responder']['body_id']
+        # Camera about 2.5-3.5 m from the pair; the meeting point in front of it.
+        spine = np.array([b.xyz[KINECT['SpineBase']] for b in first])
+        assert 2.0 < np.linalg.norm(spine.mean(axis=0)) < 3.8
+        assert truth['meeting_point_camera'][2] > 1.5
+        contact = recording.frames[truth['contact_frame']].bodies
+        hands = np.array([b.xyz[KINECT['HandRight']] for b in contact])
+        assert np.linalg.norm(hands[0] - hands[1]) < 0.12
+        states = np.concatenate([b.joint_tracking for f in recording.frames for b in f.bodies])
+        assert set(np.unique(states)) <= {1, 2} and (states == 2).mean() > 0.9
+
+
+def test_bad_settings_are_rejected():
+    with pytest.raises(ValueError, match='count'):
+        SynthSettings(count=0)
+    with pytest.raises(ValueError, match='defect share'):
+        SynthSettings(count=3, defect_share=1.5)

@@ -1,0 +1,116 @@
+"""`handshake dataset`: every NTU file of a folder to an episode file and a report."""
+from collections import Counter
+from pathlib import Path
+import statistics
+
+from handshake_ros.dataset.extraction import extract_episode, Rejection
+from handshake_ros.ntu.file_names import HANDSHAKE_ACTION, parse_ntu_name, SKELETON_SUFFIX
+from handshake_ros.ntu.skeleton_file import NtuFormatError, read_skeleton
+
+
+def skeleton_files(folder):
+    """All .skeleton files under `folder` (recursively), in a stable order."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise FileNotFoundError(f'NTU folder {folder} does not exist or is not a directory')
+    return sorted(folder.rglob('*' + SKELETON_SUFFIX))
+
+
+def read_skip_list(path):
+    """Sample names to skip, one per line (like NTU's list of missing skeletons)."""
+    names = set()
+    for line in Path(path).read_text().splitlines():
+        line = line.split('#')[0].strip()
+        if line:
+            names.add(parse_ntu_name(line).stem)
+    return names
+
+
+def build_dataset(folder, settings, action=HANDSHAKE_ACTION, skip=(), progress=None):
+    """Episodes and the report dict for all files of one action under `folder`."""
+    files = skeleton_files(folder)
+    episodes, decisions = [], []
+    rejected, skipped, notes = Counter(), Counter(), Counter()
+    for path in files:
+        if progress is not None:
+            progress(path.name)
+        try:
+            name = parse_ntu_name(path)
+        except ValueError:
+            skipped['unparseable_name'] += 1
+            continue
+        if name.action != action:
+            skipped['other_action'] += 1
+            continue
+        if name.stem in skip:
+            skipped['skip_list'] += 1
+            continue
+        try:
+            episode, file_notes = extract_episode(read_skeleton(path), name, settings)
+        except NtuFormatError as error:
+            rejected['malformed_file'] += 1
+            decisions.append({'file': path.name, 'status': 'rejected',
+                              'reason': 'malformed_file', 'detail': str(error)})
+            continue
+        except Rejection as rejection:
+            rejected[rejection.reason] += 1
+            decisions.append({'file': path.name, 'status': 'rejected',
+                              'reason': rejection.reason, 'detail': rejection.detail})
+            continue
+        notes['ignored_bodies'] += file_notes['ignored_bodies']
+        notes['body_order_changed'] += int(file_notes['body_order_changed'])
+        episodes.append(episode)
+        decisions.append({'file': path.name, 'status': 'episode',
+                          'onset_frame': episode.onset_frame,
+                          'contact_frame': episode.contact_frame,
+                          'frames': len(episode.joints),
+                          'body_ids': list(episode.body_ids),
+                          'ignored_bodies': file_notes['ignored_bodies'],
+                          'body_order_changed': file_notes['body_order_changed']})
+    lengths = [len(e.joints) for e in episodes]
+    report = {
+        'files_seen': len(files),
+        'selected': len(files) - sum(skipped.values()),
+        'episodes': len(episodes),
+        'rejected': dict(sorted(rejected.items())),
+        'skipped': dict(sorted(skipped.items())),
+        'notes': dict(sorted(notes.items())),
+        'performers': sorted({e.performer for e in episodes}),
+        'frames_per_episode': {
+            'median': statistics.median(lengths) if lengths else None,
+            'min': min(lengths, default=None), 'max': max(lengths, default=None)},
+        'fps': settings.fps,
+        'settings': settings.as_dict(),
+        'files': decisions,
+    }
+    return episodes, report
+
+
+def compare_with_manifest(report, manifest):
+    """How the decisions of a report agree with a synthetic corpus's ground truth."""
+    decided = {d['file']: d for d in report['files']}
+    mismatches, onset_errors, contact_errors = [], [], []
+    for name, truth in sorted(manifest['files'].items()):
+        decision = decided.get(name)
+        if decision is None:
+            mismatches.append({'file': name, 'expected': truth['expected_rejection'],
+                               'got': 'not processed'})
+            continue
+        if decision.get('reason') != truth['expected_rejection']:
+            mismatches.append({'file': name, 'expected': truth['expected_rejection'],
+                               'got': decision.get('reason', 'episode')})
+        elif decision['status'] == 'episode':
+            onset_errors.append(decision['onset_frame'] - truth['motion_onset_frame'])
+            contact_errors.append(decision['contact_frame'] - truth['contact_frame'])
+
+    def stats(errors):
+        if not errors:
+            return None
+        magnitude = sorted(abs(e) for e in errors)
+        return {'mean': round(statistics.fmean(errors), 2),
+                'median_abs': statistics.median(magnitude), 'max_abs': magnitude[-1],
+                'within_3': round(sum(m <= 3 for m in magnitude) / len(magnitude), 3)}
+
+    return {'files': len(manifest['files']), 'mismatches': mismatches,
+            'onset_error_frames': stats(onset_errors),
+            'contact_error_frames': stats(contact_errors)}

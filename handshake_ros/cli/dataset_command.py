@@ -1,0 +1,70 @@
+"""`handshake dataset`: extract handshake episodes from a folder of NTU files."""
+import json
+from pathlib import Path
+
+from tqdm import tqdm
+
+from handshake_ros.dataset.build import (build_dataset, compare_with_manifest, read_skip_list,
+                                         skeleton_files)
+from handshake_ros.dataset.episode_store import save_episodes
+from handshake_ros.dataset.extraction import ExtractionSettings
+from handshake_ros.ntu.file_names import HANDSHAKE_ACTION
+
+
+def add_parser(sub):
+    defaults = ExtractionSettings()
+    parser = sub.add_parser(
+        'dataset', help='extract handshake episodes from NTU .skeleton files',
+        description='Select the handshake files (A058) of an NTU RGB+D skeleton folder '
+                    '(real or from `handshake synth`), follow both people by bodyID, reject '
+                    'bad episodes (left-hand shakes, untracked joints, jumps, missing '
+                    'bodies), cut each to motion onset .. contact and write them to a '
+                    'versioned .npz, with a JSON report of what was kept and why not.')
+    parser.add_argument('--ntu-dir', required=True, metavar='DIR',
+                        help='folder with .skeleton files (searched recursively)')
+    parser.add_argument('--out', required=True, metavar='FILE.npz', help='episode file')
+    parser.add_argument('--report', required=True, metavar='FILE.json', help='report file')
+    parser.add_argument('--action', type=int, default=HANDSHAKE_ACTION,
+                        help='NTU action id to select (default: %(default)s, shaking hands)')
+    parser.add_argument('--skip-list', metavar='FILE',
+                        help='sample names to skip, one per line (e.g. the NTU list of '
+                             'samples with missing skeletons)')
+    parser.add_argument('--max-joint-step', type=float, default=defaults.max_joint_step,
+                        metavar='M', help='largest joint motion per frame before an episode '
+                                          'counts as discontinuous (default: %(default)s m)')
+    parser.add_argument('--max-contact-distance', type=float,
+                        default=defaults.max_contact_distance, metavar='M',
+                        help='hands closer than this have met (default: %(default)s m)')
+    parser.add_argument('--min-frames', type=int, default=defaults.min_frames,
+                        help='shortest episode kept (default: %(default)s frames)')
+    parser.add_argument('--truth', metavar='MANIFEST.json',
+                        help='ground truth of a synthetic corpus (`handshake synth` writes '
+                             'DIR/manifest.json): adds a `truth` section to the report with '
+                             'decision mismatches and onset/contact errors in frames')
+    parser.add_argument('--quiet', action='store_true', help='no progress bar')
+    parser.set_defaults(run=run)
+
+
+def run(args):
+    settings = ExtractionSettings(max_joint_step=args.max_joint_step,
+                                  max_contact_distance=args.max_contact_distance,
+                                  min_frames=args.min_frames)
+    skip = read_skip_list(args.skip_list) if args.skip_list else set()
+    total = len(skeleton_files(args.ntu_dir))
+    with tqdm(total=total, desc='dataset', unit='file', disable=args.quiet) as bar:
+        episodes, report = build_dataset(args.ntu_dir, settings, action=args.action, skip=skip,
+                                         progress=lambda _: bar.update())
+    if args.truth:
+        report['truth'] = compare_with_manifest(report, json.loads(Path(args.truth).read_text()))
+    save_episodes(args.out, episodes, settings.fps, settings.as_dict())
+    Path(args.report).write_text(json.dumps(report, indent=1) + '\n')
+    rejected = ', '.join(f'{k} {v}' for k, v in report['rejected'].items()) or 'none'
+    print(f'{report["files_seen"]} files seen, {report["episodes"]} episodes written to '
+          f'{args.out}; rejected: {rejected}')
+    if args.truth:
+        truth = report['truth']
+        onset, contact = truth['onset_error_frames'], truth['contact_error_frames']
+        print(f'against {args.truth}: {len(truth["mismatches"])} decision mismatches; onset '
+              f'error frames {onset}; contact error frames {contact}')
+        if truth['mismatches']:
+            return 1

@@ -1,0 +1,32 @@
+"""`handshake`: the command line of handshake_ros, one sub-command per job."""
+import argparse
+import sys
+
+from handshake_ros.cli import dataset_command, synth_command
+
+COMMANDS = (synth_command, dataset_command)
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog='handshake',
+        description='Learn human-like handshake reaching from human-human skeleton '
+                    'recordings (NTU RGB+D format) and run it on humanoid robots.')
+    sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
+    for command in COMMANDS:
+        command.add_parser(sub)
+    return parser
+
+
+def main(argv=None):
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args) or 0
+    except (ValueError, OSError) as error:
+        print(f'handshake {args.command}: error: {error}', file=sys.stderr)
+        return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())

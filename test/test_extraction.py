@@ -118,6 +118,12 @@ def test_handmade_rejections(clean_corpus):
         return [b for b in bodies if b.body_id != responder]
 
     assert rejection_of(edited(recording, one_body), name) == 'not_two_bodies'
+    half = len(recording.frames) // 2
+
+    def taking_turns(k, bodies):
+        return [b for b in bodies if (b.body_id == responder) == (k >= half)]
+
+    assert rejection_of(edited(recording, taking_turns), name) == 'not_two_bodies'
 
     def far_apart(k, bodies):
         for b in bodies:

@@ -227,6 +227,8 @@ def extract_episode(recording, name, settings=ExtractionSettings()):
         raise Rejection('not_two_bodies', f'{len(main)} bodies tracked in most frames')
     a, b = main
     both = a.present & b.present
+    if not both.any():
+        raise Rejection('not_two_bodies', 'the two people are never seen together')
     pair, contact, closest = find_contact(a, b, both, settings)
     if pair == ('left', 'left'):
         raise Rejection('left_hand', f'left hands meet ({closest:.3f} m)')

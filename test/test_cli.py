@@ -56,3 +56,57 @@ def test_help_explains(command, capsys):
         main([command, '--help'])
     assert info.value.code == 0
     assert 'NTU' in capsys.readouterr().out
+
+
+@pytest.fixture()
+def small_corpus(tmp_path):
+    data = tmp_path / 'd'
+    assert main(['synth', '--out', str(data), '--count', '2', '--seed', '3', '--quiet',
+                 '--clean']) == 0
+    return data
+
+
+def run_dataset(tmp_path, data, *extra):
+    return main(['dataset', '--ntu-dir', str(data), '--out', str(tmp_path / 'e.npz'),
+                 '--report', str(tmp_path / 'r.json'), '--quiet', *extra])
+
+
+@pytest.mark.parametrize('content, message', [
+    ('{}', 'not a handshake_synth_manifest'),
+    ('[1]', 'not a handshake_synth_manifest'),
+    ('{"format": "handshake_synth_manifest", "version": 1, "files": {"a": {}}}',
+     'must map names'),
+    ('not json', 'Expecting value'),
+])
+def test_bad_manifest_is_refused_before_any_work(tmp_path, capsys, small_corpus, content,
+                                                 message):
+    bad = tmp_path / 'bad.json'
+    bad.write_text(content)
+    assert run_dataset(tmp_path, small_corpus, '--truth', str(bad)) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and message in err
+    assert not (tmp_path / 'r.json').exists()
+
+
+def test_skip_list_errors_name_file_and_line(tmp_path, capsys, small_corpus):
+    skip = tmp_path / 'skip.txt'
+    skip.write_text('# NTU samples\nS001C001P001R001A058\ngarbage\n')
+    assert run_dataset(tmp_path, small_corpus, '--skip-list', str(skip)) == 2
+    assert f'{skip}:3:' in capsys.readouterr().err
+
+
+def test_folders_without_usable_files_are_errors(tmp_path, capsys, small_corpus):
+    empty = tmp_path / 'empty'
+    empty.mkdir()
+    assert run_dataset(tmp_path, empty) == 2
+    assert 'no .skeleton files' in capsys.readouterr().err
+    assert run_dataset(tmp_path, small_corpus, '--action', '57') == 2
+    assert 'A057' in capsys.readouterr().err
+
+
+def test_unreadable_file_is_rejected_not_fatal(tmp_path, small_corpus):
+    (small_corpus / 'S001C001P001R001A058.skeleton').symlink_to(tmp_path / 'gone')
+    (small_corpus / 'S001C001P002R001A058.skeleton').mkdir()
+    assert run_dataset(tmp_path, small_corpus) == 0
+    report = json.loads((tmp_path / 'r.json').read_text())
+    assert report['rejected'] == {'unreadable_file': 1} and report['episodes'] == 2

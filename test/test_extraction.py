@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from handshake_ros.core.kinect_joints import KINECT, UPPER_BODY_INDICES
-from handshake_ros.dataset.build import build_dataset
+from handshake_ros.dataset.build import build_dataset, skeleton_files
 from handshake_ros.dataset.extraction import (extract_episode, ExtractionSettings, Rejection,
                                               rise_start)
 from handshake_ros.ntu.file_names import parse_ntu_name
@@ -30,7 +30,7 @@ def clean_corpus(tmp_path_factory):
 
 
 def decisions(folder, **kwargs):
-    episodes, report = build_dataset(folder, SETTINGS, **kwargs)
+    episodes, report = build_dataset(skeleton_files(folder), SETTINGS, **kwargs)
     return episodes, report, {d['file']: d for d in report['files']}
 
 

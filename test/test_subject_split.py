@@ -22,7 +22,8 @@ def test_split_is_seeded():
 
 def test_tiny_and_bad_inputs():
     train, test = split_by_performer([5, 5, 7], 0.2)
-    assert len(train) and len(test)
+    assert sorted(np.concatenate([train, test])) == [0, 1, 2]
+    assert set(np.asarray([5, 5, 7])[test]) in ({5}, {7})
     with pytest.raises(ValueError, match='at least 2 performers'):
         split_by_performer([1, 1, 1])
     with pytest.raises(ValueError, match='test fraction'):

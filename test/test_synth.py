@@ -10,6 +10,7 @@ from handshake_ros.synth.anthropometry import sample_person
 from handshake_ros.synth.corpus import plan_corpus, SynthSettings, write_corpus
 from handshake_ros.synth.defects import DEFECT_KINDS
 from handshake_ros.synth.handshake_scene import FPS, sample_scene, simulate_person
+from handshake_ros.synth.kinect_camera import COLOR_INTRINSICS, DEPTH_INTRINSICS, project
 
 
 def scenes(count, hand='right'):
@@ -107,3 +108,29 @@ def test_bad_settings_are_rejected():
         SynthSettings(count=0)
     with pytest.raises(ValueError, match='defect share'):
         SynthSettings(count=3, defect_share=1.5)
+
+
+def test_pixels_follow_the_ntu_convention():
+    # A joint line of a real NTU file: x y z depthX depthY colorX colorY ...
+    xyz = np.array([0.2181153, 0.1725972, 3.785547])
+    depth = project(xyz, DEPTH_INTRINSICS)
+    color = project(xyz, COLOR_INTRINSICS)
+    assert depth == pytest.approx([277.419, 191.8218], abs=4.0)
+    # The colour camera's offset from the depth camera is not modelled: tens of pixels.
+    assert color == pytest.approx([1036.233, 519.1677], abs=40.0)
+    mirrored = project(xyz * np.array([-1.0, 1.0, 1.0]), DEPTH_INTRINSICS)
+    assert abs(mirrored[0] - 277.419) > 30
+
+
+def test_names_run_out_with_too_few_performers():
+    with pytest.raises(ValueError, match='raise --performers'):
+        SynthSettings(count=150, performers=1)
+
+
+def test_rerun_replaces_its_own_files_but_not_foreign_ones(tmp_path):
+    write_corpus(tmp_path, SynthSettings(count=5, seed=1))
+    manifest = write_corpus(tmp_path, SynthSettings(count=2, seed=2))
+    assert sorted(p.name for p in tmp_path.glob('*.skeleton')) == sorted(manifest['files'])
+    (tmp_path / 'S001C001P001R001A001.skeleton').write_text('0\n')
+    with pytest.raises(ValueError, match='not from an earlier'):
+        write_corpus(tmp_path, SynthSettings(count=2, seed=2))

@@ -4,8 +4,8 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from handshake_ros.dataset.build import (build_dataset, compare_with_manifest, read_skip_list,
-                                         skeleton_files)
+from handshake_ros.dataset.build import (build_dataset, compare_with_manifest, load_manifest,
+                                         read_skip_list, skeleton_files)
 from handshake_ros.dataset.episode_store import save_episodes
 from handshake_ros.dataset.extraction import ExtractionSettings
 from handshake_ros.ntu.file_names import HANDSHAKE_ACTION
@@ -50,12 +50,16 @@ def run(args):
                                   max_contact_distance=args.max_contact_distance,
                                   min_frames=args.min_frames)
     skip = read_skip_list(args.skip_list) if args.skip_list else set()
-    total = len(skeleton_files(args.ntu_dir))
-    with tqdm(total=total, desc='dataset', unit='file', disable=args.quiet) as bar:
-        episodes, report = build_dataset(args.ntu_dir, settings, action=args.action, skip=skip,
+    manifest = load_manifest(args.truth) if args.truth else None
+    files = skeleton_files(args.ntu_dir)
+    with tqdm(total=len(files), desc='dataset', unit='file', disable=args.quiet) as bar:
+        episodes, report = build_dataset(files, settings, action=args.action, skip=skip,
                                          progress=lambda _: bar.update())
-    if args.truth:
-        report['truth'] = compare_with_manifest(report, json.loads(Path(args.truth).read_text()))
+    if report['selected'] == 0:
+        raise ValueError(f'none of the {len(files)} files under {args.ntu_dir} is of action '
+                         f'A{args.action:03d} (or all are on the skip list)')
+    if manifest is not None:
+        report['truth'] = compare_with_manifest(report, manifest)
     save_episodes(args.out, episodes, settings.fps, settings.as_dict())
     Path(args.report).write_text(json.dumps(report, indent=1) + '\n')
     rejected = ', '.join(f'{k} {v}' for k, v in report['rejected'].items()) or 'none'

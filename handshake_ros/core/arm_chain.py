@@ -12,8 +12,6 @@ the right arm after negating y.
 """
 import numpy as np
 
-ARM_ANGLE_NAMES = ('shoulder_pitch', 'shoulder_roll', 'elbow_yaw', 'elbow_roll')
-
 #: Below this sine of the elbow angle the twist is numerically undefined.
 STRAIGHT_ARM_SINE = 1e-3
 

@@ -16,7 +16,6 @@ NUM_KINECT_JOINTS = len(KINECT_V2_JOINTS)
 #: Indices into the 25 Kinect joints of the upper body, in our fixed order.
 UPPER_BODY_INDICES = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 16, 20)
 UPPER_BODY_JOINTS = tuple(KINECT_V2_JOINTS[i] for i in UPPER_BODY_INDICES)
-NUM_UPPER_BODY_JOINTS = len(UPPER_BODY_JOINTS)
 
 KINECT = {name: i for i, name in enumerate(KINECT_V2_JOINTS)}
 UPPER = {name: i for i, name in enumerate(UPPER_BODY_JOINTS)}

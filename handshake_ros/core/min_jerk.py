@@ -6,10 +6,3 @@ def min_jerk(tau):
     """Progress s in [0, 1] for normalised time tau (clipped to [0, 1])."""
     t = np.clip(np.asarray(tau, dtype=float), 0.0, 1.0)
     return t ** 3 * (10.0 - 15.0 * t + 6.0 * t ** 2)
-
-
-def min_jerk_speed(tau):
-    """ds/dtau of `min_jerk`; zero outside [0, 1]."""
-    t = np.asarray(tau, dtype=float)
-    inside = (t >= 0.0) & (t <= 1.0)
-    return np.where(inside, 30.0 * t ** 2 * (1.0 - t) ** 2, 0.0)

@@ -1,11 +1,13 @@
 """`handshake dataset`: every NTU file of a folder to an episode file and a report."""
 from collections import Counter
+import json
 from pathlib import Path
 import statistics
 
 from handshake_ros.dataset.extraction import extract_episode, Rejection
 from handshake_ros.ntu.file_names import HANDSHAKE_ACTION, parse_ntu_name, SKELETON_SUFFIX
 from handshake_ros.ntu.skeleton_file import NtuFormatError, read_skeleton
+from handshake_ros.synth.corpus import MANIFEST_FORMAT, MANIFEST_VERSION
 
 
 def skeleton_files(folder):
@@ -13,22 +15,31 @@ def skeleton_files(folder):
     folder = Path(folder)
     if not folder.is_dir():
         raise FileNotFoundError(f'NTU folder {folder} does not exist or is not a directory')
-    return sorted(folder.rglob('*' + SKELETON_SUFFIX))
+    files = sorted(p for p in folder.rglob('*' + SKELETON_SUFFIX) if not p.is_dir())
+    if not files:
+        raise FileNotFoundError(f'no {SKELETON_SUFFIX} files under {folder}')
+    return files
 
 
 def read_skip_list(path):
     """Sample names to skip, one per line (like NTU's list of missing skeletons)."""
     names = set()
-    for line in Path(path).read_text().splitlines():
+    try:
+        lines = Path(path).read_text(encoding='utf-8').splitlines()
+    except (OSError, UnicodeDecodeError) as error:
+        raise ValueError(f'skip list {path}: {error}') from error
+    for number, line in enumerate(lines, start=1):
         line = line.split('#')[0].strip()
         if line:
-            names.add(parse_ntu_name(line).stem)
+            try:
+                names.add(parse_ntu_name(line).stem)
+            except ValueError as error:
+                raise ValueError(f'{path}:{number}: {error}') from error
     return names
 
 
-def build_dataset(folder, settings, action=HANDSHAKE_ACTION, skip=(), progress=None):
-    """Episodes and the report dict for all files of one action under `folder`."""
-    files = skeleton_files(folder)
+def build_dataset(files, settings, action=HANDSHAKE_ACTION, skip=(), progress=None):
+    """Episodes and the report dict for the files (see `skeleton_files`) of one action."""
     episodes, decisions = [], []
     rejected, skipped, notes = Counter(), Counter(), Counter()
     for path in files:
@@ -47,10 +58,11 @@ def build_dataset(folder, settings, action=HANDSHAKE_ACTION, skip=(), progress=N
             continue
         try:
             episode, file_notes = extract_episode(read_skeleton(path), name, settings)
-        except NtuFormatError as error:
-            rejected['malformed_file'] += 1
-            decisions.append({'file': path.name, 'status': 'rejected',
-                              'reason': 'malformed_file', 'detail': str(error)})
+        except (NtuFormatError, OSError) as error:
+            reason = 'malformed_file' if isinstance(error, NtuFormatError) else 'unreadable_file'
+            rejected[reason] += 1
+            decisions.append({'file': path.name, 'status': 'rejected', 'reason': reason,
+                              'detail': str(error)})
             continue
         except Rejection as rejection:
             rejected[rejection.reason] += 1
@@ -79,11 +91,30 @@ def build_dataset(folder, settings, action=HANDSHAKE_ACTION, skip=(), progress=N
         'frames_per_episode': {
             'median': statistics.median(lengths) if lengths else None,
             'min': min(lengths, default=None), 'max': max(lengths, default=None)},
-        'fps': settings.fps,
         'settings': settings.as_dict(),
         'files': decisions,
     }
     return episodes, report
+
+
+def load_manifest(path):
+    """The ground truth `handshake synth` wrote, checked before any work is done."""
+    try:
+        manifest = json.loads(Path(path).read_text(encoding='utf-8'))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f'manifest {path}: {error}') from error
+    if not isinstance(manifest, dict) or manifest.get('format') != MANIFEST_FORMAT:
+        raise ValueError(f'manifest {path}: not a {MANIFEST_FORMAT} file')
+    if manifest.get('version') != MANIFEST_VERSION:
+        raise ValueError(f'manifest {path}: version {manifest.get("version")!r} is not '
+                         f'{MANIFEST_VERSION}')
+    files = manifest.get('files')
+    needed = ('expected_rejection', 'motion_onset_frame', 'contact_frame')
+    if not isinstance(files, dict) or not all(
+            isinstance(t, dict) and all(k in t for k in needed) for t in files.values()):
+        raise ValueError(f'manifest {path}: "files" must map names to entries with '
+                         f'{", ".join(needed)}')
+    return manifest
 
 
 def compare_with_manifest(report, manifest):

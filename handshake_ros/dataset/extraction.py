@@ -75,12 +75,15 @@ class Rejection(Exception):
     """An episode that cannot be used; `reason` is one of REJECTION_REASONS."""
 
     def __init__(self, reason, detail=''):
+        if reason not in REJECTION_REASONS:
+            raise ValueError(f'unknown rejection reason {reason!r}')
         super().__init__(f'{reason}: {detail}' if detail else reason)
         self.reason = reason
         self.detail = detail
 
 
-REJECTION_REASONS = ('malformed_file', 'missing_skeleton', 'not_two_bodies', 'no_contact',
+REJECTION_REASONS = ('malformed_file', 'unreadable_file', 'missing_skeleton', 'not_two_bodies',
+                     'no_contact',
                      'left_hand', 'cross_hand', 'no_motion', 'too_short', 'missing_body',
                      'untracked_joints', 'discontinuity')
 HAND_PAIRS = {('right', 'right'): ('HandRight', 'HandRight'),

@@ -3,8 +3,8 @@
 File names follow NTU (`SsssCcccPpppRrrrA058`): setups fix the camera height and
 distance, cameras the viewpoint (-45, 0, +45 degrees like NTU's three Kinects) and
 performer ids a recurring pair of people, so a by-subject split is meaningful.
-Everything is drawn from generators seeded by (seed, what), so a file does not
-change when the corpus grows.
+Everything is drawn from generators seeded by (seed, what): the same settings
+give byte-identical files.
 """
 from dataclasses import dataclass
 import json
@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from handshake_ros.ntu.file_names import HANDSHAKE_ACTION, ntu_file_name
+from handshake_ros.ntu.file_names import HANDSHAKE_ACTION, ntu_file_name, SKELETON_SUFFIX
 from handshake_ros.ntu.skeleton_file import write_skeleton
 from handshake_ros.synth import defects
 from handshake_ros.synth.anthropometry import sample_person
@@ -42,6 +42,11 @@ class SynthSettings:
             raise ValueError(f'defect share must be in [0, 1], got {self.defect_share}')
         if self.performers < 0:
             raise ValueError(f'performers must be >= 0, got {self.performers}')
+        capacity = self.performer_count * NUM_SETUPS * len(CAMERA_ANGLES_DEG) * 2
+        if self.count > capacity:
+            raise ValueError(f'{self.count} recordings need more distinct NTU names than '
+                             f'{self.performer_count} performers give ({capacity}); '
+                             f'raise --performers')
 
     @property
     def performer_count(self):
@@ -141,9 +146,34 @@ def generate_recording(seed, index, fields, defect):
     return to_ntu_frames(bodies, order), truth
 
 
+def _clear_previous_corpus(out):
+    """Remove the recordings of an earlier run, so the folder matches the new manifest;
+    refuse to touch .skeleton files that no manifest of ours lists."""
+    present = {p.name for p in out.glob('*' + SKELETON_SUFFIX)} if out.is_dir() else set()
+    if not present:
+        return
+    listed = set()
+    manifest_path = out / 'manifest.json'
+    if manifest_path.is_file():
+        try:
+            previous = json.loads(manifest_path.read_text())
+            if previous.get('format') == MANIFEST_FORMAT:
+                listed = set(previous.get('files', {}))
+        except (ValueError, AttributeError):
+            listed = set()
+    foreign = sorted(present - listed)
+    if foreign:
+        raise ValueError(f'{out} holds {len(foreign)} .skeleton files that are not from an '
+                         f'earlier `handshake synth` run (e.g. {foreign[0]}); choose another '
+                         f'folder')
+    for name in present:
+        (out / name).unlink()
+
+
 def write_corpus(out_dir, settings, progress=None):
     """Write every recording and `manifest.json` into out_dir; returns the manifest."""
     out = Path(out_dir)
+    _clear_previous_corpus(out)
     out.mkdir(parents=True, exist_ok=True)
     files = {}
     for index, (fields, defect) in enumerate(plan_corpus(settings)):

@@ -39,8 +39,8 @@ class KinectCamera:
 
 
 def project(points_camera, intrinsics):
-    """Pixel coordinates (..., 2) of camera-frame points (X left, Y up, Z forward)."""
+    """Pixel coordinates (..., 2) of camera-frame points, as NTU stores them (u grows with X)."""
     fx, fy, cx, cy = intrinsics
     p = np.asarray(points_camera, dtype=float)
     z = np.maximum(p[..., 2], 1e-6)
-    return np.stack([cx - fx * p[..., 0] / z, cy - fy * p[..., 1] / z], axis=-1)
+    return np.stack([cx + fx * p[..., 0] / z, cy - fy * p[..., 1] / z], axis=-1)

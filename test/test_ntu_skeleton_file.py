@@ -1,7 +1,5 @@
 """Tests for the NTU .skeleton reader/writer: round trips, streaming and every defect kind."""
 
-import pickle
-
 from hypothesis import given, settings
 from hypothesis import strategies as st
 import numpy as np
@@ -402,12 +400,11 @@ def test_fewer_frames_declared_than_present(tmp_path):
                         'unexpected content')
 
 
-def test_format_error_is_a_value_error_and_pickles():
+def test_format_error_is_a_value_error_naming_file_and_line():
     error = NtuFormatError('a/b.skeleton', 17, 'expected 12 values on a joint line, got 11')
     assert isinstance(error, ValueError)
     assert str(error) == 'a/b.skeleton:17: expected 12 values on a joint line, got 11'
-    copy = pickle.loads(pickle.dumps(error))
-    assert (copy.path, copy.line, str(copy)) == (error.path, error.line, str(error))
+    assert (error.path, error.line) == ('a/b.skeleton', 17)
 
 
 # Writer validation ---------------------------------------------------------------------------

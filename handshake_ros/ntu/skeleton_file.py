@@ -36,10 +36,6 @@ class NtuFormatError(ValueError):
         self.line = line
         self.what = what
 
-    def __reduce__(self):
-        # Keeps the error intact when it crosses a process boundary (parallel loaders).
-        return type(self), (self.path, self.line, self.what)
-
 
 @dataclass
 class NtuBody:

@@ -16,7 +16,7 @@ import numpy as np
 from scipy.ndimage import median_filter
 from scipy.signal import savgol_filter
 
-from handshake_ros.core.kinect_joints import KINECT, UPPER_BODY_INDICES
+from handshake_ros.core.kinect_joints import KINECT, NUM_KINECT_JOINTS, UPPER_BODY_INDICES
 
 
 @dataclass(frozen=True)
@@ -116,7 +116,8 @@ def body_tracks(frames):
             track = tracks.get(body.body_id)
             if track is None:
                 track = tracks[body.body_id] = BodyTrack(
-                    body.body_id, np.full((n, 25, 3), np.nan), np.full((n, 25), -1, np.int8),
+                    body.body_id, np.full((n, NUM_KINECT_JOINTS, 3), np.nan),
+                    np.full((n, NUM_KINECT_JOINTS), -1, np.int8),
                     np.zeros(n, dtype=bool))
             track.xyz[k] = body.xyz
             track.tracking[k] = body.joint_tracking
@@ -125,16 +126,14 @@ def body_tracks(frames):
     return ordered, order_changed
 
 
-def _smooth(positions, settings):
-    """Median-filtered then Savitzky-Golay positions and velocities of (T, 3)."""
+def _velocity(positions, settings):
+    """Velocity (T, 3) of median-filtered positions by a Savitzky-Golay derivative."""
     med = median_filter(positions, size=(settings.median_window, 1), mode='nearest')
     window = min(settings.savgol_window, len(med) - (1 - len(med) % 2))
     if window < 5:
         # Too few frames to filter: no usable motion estimate.
-        return med, np.zeros_like(med)
-    pos = savgol_filter(med, window, 2, axis=0, mode='interp')
-    vel = savgol_filter(med, window, 2, deriv=1, axis=0, mode='interp') * settings.fps
-    return pos, vel
+        return np.zeros_like(med)
+    return savgol_filter(med, window, 2, deriv=1, axis=0, mode='interp') * settings.fps
 
 
 def _fill_gaps(xyz, present):
@@ -193,7 +192,7 @@ def find_contact(a, b, both, settings):
         raise Rejection('no_contact', f'hands never closer than {closest:.3f} m')
     near = int(np.flatnonzero(dist <= closest + settings.contact_margin)[0])
     horizon = min(len(offset), near + settings.savgol_window)
-    _, velocity = _smooth(offset[:horizon], settings)
+    velocity = _velocity(offset[:horizon], settings)
     speed = np.linalg.norm(velocity, axis=1)
     peak = int(np.argmax(speed[:near + 1]))
     if speed[peak] < settings.min_peak_speed:
@@ -205,7 +204,7 @@ def find_contact(a, b, both, settings):
 def find_onset(track, both, contact, settings):
     """First frame of a person's right-hand reach that ends at `contact`."""
     hand = _fill_gaps(track.xyz[:, KINECT['HandRight']], both)
-    _, vel = _smooth(hand[:contact + 1], settings)
+    vel = _velocity(hand[:contact + 1], settings)
     speed = np.linalg.norm(vel, axis=1)
     peak = int(np.argmax(speed))
     if speed[peak] < settings.min_peak_speed:

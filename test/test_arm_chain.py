@@ -56,3 +56,13 @@ def test_degenerate_arm_is_an_error():
         arm_angles(np.zeros(3), np.zeros(3), np.ones(3))
     with pytest.raises(ValueError, match='side'):
         arm_forward(np.zeros(4), 0.3, 0.25, side='middle')
+
+
+def test_pitch_held_when_the_arm_points_sideways():
+    angles = np.array([[0.4, -1.2, 0.3, 0.8], [0.9, -np.pi / 2, 0.3, 0.8],
+                       [0.7, -1.3, 0.2, 0.7]])
+    elbow, wrist = arm_forward(angles, 0.3, 0.25)
+    recovered = arm_angles(np.zeros(3), elbow, wrist)
+    assert recovered[1, 0] == pytest.approx(0.4, abs=1e-9)
+    elbow2, wrist2 = arm_forward(recovered, 0.3, 0.25)
+    assert np.abs(elbow2 - elbow).max() < 1e-9 and np.abs(wrist2 - wrist).max() < 1e-9

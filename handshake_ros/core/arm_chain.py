@@ -64,8 +64,10 @@ def _hold_where_undefined(yaw, defined):
 def arm_angles(shoulder, elbow, wrist, side='right', hold_undefined_twist=True):
     """Angles (..., 4) of the canonical chain from joint positions in the body frame.
 
-    Where the arm is straight the twist is undefined; with `hold_undefined_twist`
-    the previous frame's twist is kept (axis 0 is time), otherwise it is set to 0.
+    Where the elbow is straight the twist is undefined, and where the upper arm points
+    straight sideways the pitch is; with `hold_undefined_twist` the previous frame's
+    value is kept (axis 0 is time), otherwise the twist is set to 0 and the pitch is
+    whatever atan2 gives.
     """
     s = np.asarray(shoulder, dtype=float)
     u = _mirror(np.asarray(elbow, dtype=float) - s, side)
@@ -76,6 +78,11 @@ def arm_angles(shoulder, elbow, wrist, side='right', hold_undefined_twist=True):
         raise ValueError('arm_angles: zero-length upper arm or forearm')
     roll = np.arcsin(np.clip(u[..., 1] / u_len, -1.0, 1.0))
     pitch = np.arctan2(-u[..., 2], u[..., 0])
+    # Arm straight out sideways: pitch is undefined; keep the previous one. Any pitch
+    # is exact there, because the forearm angles below are taken relative to it.
+    sideways = np.hypot(u[..., 0], u[..., 2]) / u_len <= STRAIGHT_ARM_SINE
+    if hold_undefined_twist:
+        pitch = _hold_where_undefined(pitch, ~sideways)
     cp, sp, cr, sr = np.cos(pitch), np.sin(pitch), np.cos(roll), np.sin(roll)
     # f' = R_z(-roll) R_y(-pitch) f: the forearm seen from the upper arm.
     w_x = f[..., 0] * cp - f[..., 2] * sp

@@ -1,0 +1,619 @@
+"""Probabilistic Movement Primitives (paper Sec. II-B and III-C, DESIGN.md section 7).
+
+A trajectory y(z) in R^D at phase z in [0, 1] is modelled as
+
+    y(z) = Phi(z) w + offset + eps,   Phi(z) = kron(I_D, phi(z)^T),
+    w ~ N(mean_w, cov_w),             eps ~ N(0, noise),
+
+with the weights laid out DoF-major, w = [w_dof0 (K values), w_dof1 (K values), ...]. With
+that layout Phi(z) w is just ``mean_w.reshape(D, K) @ phi(z)``, so no Kronecker matrix is
+ever built on a hot path.
+
+A ProMP is immutable: its arrays are read-only and every operation (conditioning, affine
+maps) returns a new ProMP. The earlier public code updated its parameters in place, so
+conditioning accumulated across control frames and froze the arm on stale goals.
+"""
+from dataclasses import dataclass, replace
+import functools
+import math
+import operator
+import zipfile
+
+import numpy as np
+from scipy.linalg import cho_factor, cho_solve, lapack
+
+FILE_FORMAT = 'handshake_promp'
+FILE_VERSION = 1
+
+#: Added to every observation covariance in `ProMP.condition` (rad^2, i.e. ~3e-5 rad std):
+#: even a positive definite but numerically negligible R must not make the innovation
+#: covariance singular or push the posterior variance below round-off.
+OBSERVATION_FLOOR = 1e-9
+
+# Absolute term of the trace-relative regulariser, so that an all-zero covariance (one demo,
+# or an affine map onto a constant) still becomes positive definite.
+_TINY = 1e-12
+# Relative jitter for affine maps that collapse directions (scale without full row rank).
+_AFFINE_JITTER = 1e-10
+_FIT_METHODS = ('ridge', 'jerk')
+
+
+def _frozen(array):
+    array.flags.writeable = False
+    return array
+
+
+def _phases(phase):
+    """Phase as a finite 1-D float array clipped to [0, 1]."""
+    z = np.asarray(phase, dtype=float)
+    if z.ndim > 1:
+        raise ValueError(f'phase must be a scalar or 1-D, got shape {z.shape}')
+    z = z.reshape(-1)
+    if not np.isfinite(z).all():
+        raise ValueError('phase must be finite')
+    return np.minimum(np.maximum(z, 0.0), 1.0)
+
+
+def _steps(steps):
+    try:
+        steps = operator.index(steps)
+    except TypeError:
+        raise ValueError(f'steps must be an integer, got {steps!r}') from None
+    if steps < 2:
+        raise ValueError(f'steps must be >= 2, got {steps}')
+    return steps
+
+
+def _positive(value, name, allow_zero=False):
+    value = float(value)
+    if not math.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
+        bound = '>= 0' if allow_zero else '> 0'
+        raise ValueError(f'{name} must be finite and {bound}, got {value}')
+    return value
+
+
+def _regularised(cov, amount):
+    """cov + amount * (mean variance + tiny) * I: scale-aware, and PD even for cov = 0."""
+    dim = cov.shape[0]
+    return cov + amount * (np.trace(cov) / dim + _TINY) * np.eye(dim)
+
+
+def _is_pd(matrix):
+    """Cholesky test via raw LAPACK (~0.4 us for 4 x 4; np.linalg.cholesky takes ~3 us)."""
+    return lapack.dpotrf(matrix)[1] == 0
+
+
+@dataclass(frozen=True)
+class RbfBasis:
+    """Gaussian RBFs exp(-(z - c)^2 / (2 width)) with centres equally spaced on [0, 1].
+
+    `width` is a variance in phase units (the paper's "scale"). Normalising by the sum over
+    the bases makes the rows a partition of unity, so constants are represented exactly even
+    with the paper's narrow, barely overlapping kernels.
+    """
+
+    count: int
+    width: float
+    normalized: bool = True
+
+    def __post_init__(self):
+        try:
+            count = operator.index(self.count)
+        except TypeError:
+            raise ValueError(f'basis count must be an integer, got {self.count!r}') from None
+        if count < 1:
+            raise ValueError(f'basis count must be >= 1, got {count}')
+        # Canonical types keep equality and hashing (used as a cache key) consistent.
+        object.__setattr__(self, 'count', count)
+        object.__setattr__(self, 'width', _positive(self.width, 'basis width'))
+        object.__setattr__(self, 'normalized', bool(self.normalized))
+        centres = np.linspace(0.0, 1.0, count) if count > 1 else np.array([0.5])
+        object.__setattr__(self, '_centres', _frozen(centres))
+        object.__setattr__(self, '_centre_list', tuple(centres.tolist()))
+
+    def __call__(self, phase):
+        """(N, K) basis values; phase (scalar or (N,)) is clipped to [0, 1]."""
+        return self._rows(_phases(phase))
+
+    def third_derivative(self, phase):
+        """(N, K) analytic d^3 phi / dz^3 at the clipped phase.
+
+        For a Gaussian g with u = (z - c) / width: g' = -u g, g'' = (u^2 - 1/width) g,
+        g''' = (3/width - u^2) u g. The normalised phi = g / s (s = sum of g) follows from
+        Leibniz' rule on g = phi s, solved order by order.
+        """
+        z = _phases(phase)
+        inv_width = 1.0 / self.width
+        u = (z[:, None] - self._centres) * inv_width
+        g0 = self._gaussians(z)
+        g3 = (3.0 * inv_width - u * u) * u * g0
+        if not self.normalized:
+            return g3
+        g1 = -u * g0
+        g2 = (u * u - inv_width) * g0
+        s0, s1, s2, s3 = (g.sum(axis=1, keepdims=True) for g in (g0, g1, g2, g3))
+        p0 = g0 / s0
+        p1 = (g1 - p0 * s1) / s0
+        p2 = (g2 - 2.0 * p1 * s1 - p0 * s2) / s0
+        return (g3 - 3.0 * p2 * s1 - 3.0 * p1 * s2 - p0 * s3) / s0
+
+    def _row(self, z):
+        """(K,) basis at one clipped phase (a float); plain math beats numpy's call overhead."""
+        coef = -0.5 / self.width
+        if not self.normalized:
+            return np.array([math.exp(coef * (z - c) ** 2) for c in self._centre_list])
+        nearest = min(abs(z - c) for c in self._centre_list) ** 2
+        values = [math.exp(coef * ((z - c) ** 2 - nearest)) for c in self._centre_list]
+        return np.array(values) / sum(values)
+
+    def _rows(self, z):
+        gauss = self._gaussians(z)
+        if self.normalized:
+            gauss /= gauss.sum(axis=1, keepdims=True)
+        return gauss
+
+    def _gaussians(self, z):
+        exponent = (z[:, None] - self._centres) ** 2 * (-0.5 / self.width)
+        if self.normalized:
+            # A common factor per row cancels in the normalisation; removing it keeps phases
+            # far from every centre from underflowing to 0 / 0.
+            exponent -= exponent.max(axis=1, keepdims=True)
+        return np.exp(exponent)
+
+
+# 'paper' is the paper's setting (Sec. IV-A: 3 RBFs, scale 0.01). The others use
+# width = (spacing / 1.5)^2 rounded to one significant digit, spacing = 1 / (K - 1):
+# neighbouring Gaussians cross at ~0.75 of their peak, so the normalised basis is smooth.
+#: Weight of the jerk penalty: on noisy synthetic reaches (0.03 rad) the error against the
+#: true curve was lowest near 1e-7 for every basis size; 1e-6 already oversmooths.
+DEFAULT_JERK = 1e-7
+
+BASIS_PRESETS = {
+    'paper': RbfBasis(3, 0.01),
+    'k5': RbfBasis(5, 0.03),
+    'k8': RbfBasis(8, 0.009),
+    'k12': RbfBasis(12, 0.004),
+}
+
+
+def basis_from_name(name):
+    """Preset basis by name (see BASIS_PRESETS)."""
+    try:
+        return BASIS_PRESETS[name]
+    except (KeyError, TypeError):
+        known = ', '.join(sorted(BASIS_PRESETS))
+        raise ValueError(f'unknown basis {name!r}; known: {known}') from None
+
+
+@functools.lru_cache(maxsize=64)
+def _grid_basis(basis, steps):
+    """Read-only (steps, K) basis on linspace(0, 1, steps); cached, it is on every hot path."""
+    return _frozen(basis(np.linspace(0.0, 1.0, _steps(steps))))
+
+
+@functools.lru_cache(maxsize=32)
+def _projection(basis, steps, method, ridge, jerk):
+    """(grid basis, A^-1 Phi^T (K, steps)) from one Cholesky factorisation of A.
+
+    Every demo and DoF then costs one product with this cached matrix, all in a single
+    matmul. Solving the M*D right-hand sides with cho_solve each time is equivalent, but its
+    triangular solves are multi-threaded in OpenBLAS and stalled at ~15 ms (instead of
+    ~50 us) whenever another process kept the cores busy; the matmul does not.
+    """
+    phi = _grid_basis(basis, steps)
+    gram = phi.T @ phi + ridge * np.eye(basis.count)
+    if method == 'jerk':
+        gamma = basis.third_derivative(np.linspace(0.0, 1.0, steps))
+        gram += jerk * (gamma.T @ gamma)
+    try:
+        factor = cho_factor(gram)
+    except np.linalg.LinAlgError:
+        raise ValueError(f'normal equations of {basis} on {steps} steps are singular; '
+                         'increase ridge or steps') from None
+    return phi, _frozen(cho_solve(factor, phi.T))
+
+
+def _stack_demos(demos):
+    """Validated demos concatenated into one (sum T, D) array, with their lengths."""
+    arrays = []
+    for index, demo in enumerate(demos):
+        try:
+            array = np.asarray(demo, dtype=float)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f'demo {index}: not a numeric array ({error})') from None
+        if array.ndim != 2:
+            raise ValueError(f'demo {index}: expected a (frames, dofs) array, '
+                             f'got shape {array.shape}')
+        if array.shape[0] < 2:
+            raise ValueError(f'demo {index}: needs >= 2 frames, got {array.shape[0]}')
+        if array.shape[1] < 1:
+            raise ValueError(f'demo {index}: has no dofs')
+        if arrays and array.shape[1] != arrays[0].shape[1]:
+            raise ValueError(f'demo {index}: has {array.shape[1]} dofs, '
+                             f'demo 0 has {arrays[0].shape[1]}')
+        arrays.append(array)
+    if not arrays:
+        raise ValueError('no demos')
+    flat = np.concatenate(arrays)
+    if not np.isfinite(flat).all():
+        bad = next(i for i, array in enumerate(arrays) if not np.isfinite(array).all())
+        raise ValueError(f'demo {bad}: contains NaN or inf')
+    return flat, np.array([array.shape[0] for array in arrays])
+
+
+def _resample_stack(flat, lengths, steps):
+    """(D, M, steps): every demo linearly interpolated onto one phase grid, in one gather.
+
+    DoF-major so that the per-(demo, step) fractions broadcast along long inner loops; with
+    the DoF last the arithmetic ran four elements at a time and cost 20 times more.
+    """
+    scale = (lengths - 1) / (steps - 1)
+    position = np.arange(steps) * scale[:, None]
+    left = np.minimum(position.astype(np.intp), (lengths - 2)[:, None])
+    fraction = position - left
+    left += (np.cumsum(lengths) - lengths)[:, None]
+    by_dof = np.ascontiguousarray(flat.T)
+    return (np.take(by_dof, left, axis=1) * (1.0 - fraction)
+            + np.take(by_dof, left + 1, axis=1) * fraction)
+
+
+def resample(demo, steps):
+    """(T, D) -> (steps, D): linear interpolation from phases linspace(0, 1, T) to the grid."""
+    flat, lengths = _stack_demos([demo])
+    return np.ascontiguousarray(_resample_stack(flat, lengths, _steps(steps))[:, 0].T)
+
+
+def fit_weights(demos, basis, steps=100, method='ridge', ridge=1e-10, jerk=DEFAULT_JERK):
+    """Least-squares weights of every demo: (weights (M, D*K), residuals (M, steps, D)).
+
+    method 'ridge' solves (Phi^T Phi + ridge I) w = Phi^T y (paper Sec. III-C, ridge=1e-10);
+    'jerk' adds jerk * Gamma^T Gamma, Gamma the third phase derivative of the basis on the
+    grid, which damps wiggles fitted to noise. Residuals are on the resampled grid.
+    """
+    if not isinstance(basis, RbfBasis):
+        raise ValueError(f'basis must be an RbfBasis (see basis_from_name), got {basis!r}')
+    if method not in _FIT_METHODS:
+        raise ValueError(f'unknown fit method {method!r}; known: {", ".join(_FIT_METHODS)}')
+    steps = _steps(steps)
+    ridge = _positive(ridge, 'ridge', allow_zero=True)
+    jerk = _positive(jerk, 'jerk', allow_zero=True) if method == 'jerk' else 0.0
+    flat, lengths = _stack_demos(demos)
+    grid = _resample_stack(flat, lengths, steps)
+    phi, projection = _projection(basis, steps, method, ridge, jerk)
+    dof, demo_count, _ = grid.shape
+    solution = (grid.reshape(dof * demo_count, steps) @ projection.T).reshape(
+        dof, demo_count, basis.count)
+    residuals = (grid - solution @ phi.T).transpose(1, 2, 0)
+    return solution.transpose(1, 0, 2).reshape(demo_count, dof * basis.count), residuals
+
+
+def reconstruction_rmse(demos, basis, steps=100, method='ridge', ridge=1e-10, jerk=DEFAULT_JERK):
+    """(D,) rmse over all demos and grid steps of each demo against its own fit.
+
+    A module function rather than a ProMP method: a ProMP does not keep the fit settings
+    (steps, method, regularisation) that define "its own fit".
+    """
+    _, residuals = fit_weights(demos, basis, steps, method, ridge, jerk)
+    return np.sqrt(np.mean(residuals ** 2, axis=(0, 1)))
+
+
+def _default_names(dof):
+    return tuple(f'dof{i}' for i in range(dof))
+
+
+def _observation_cov(cov, dof, label):
+    """Validated observation covariance: a float or (D,) variances, or a (D, D) matrix.
+
+    Diagonal covariances stay vectors so the update adds them to a diagonal. Rejects anything
+    not finite, symmetric and positive definite: a zero variance claims an exact observation,
+    which would make the update singular.
+    """
+    if isinstance(cov, (int, float)):
+        if not (cov > 0.0 and math.isfinite(cov)):
+            raise ValueError(f'{label}: variance must be finite and > 0, got {cov}')
+        return float(cov)
+    cov = np.asarray(cov, dtype=float)
+    if cov.ndim == 0:
+        return _observation_cov(float(cov), dof, label)
+    if cov.ndim == 1:
+        if cov.shape != (dof,):
+            raise ValueError(f'{label}: variance shape {cov.shape} is not () or ({dof},)')
+        # Comparisons with NaN are false, so this also rejects NaN.
+        if not (cov.min() > 0.0 and cov.max() < math.inf):
+            raise ValueError(f'{label}: variances must be finite and > 0, got {cov}')
+        return cov
+    if cov.shape != (dof, dof):
+        raise ValueError(f'{label}: covariance shape {cov.shape} is not ({dof}, {dof})')
+    # One test for NaN, inf (both make the difference NaN) and asymmetry.
+    if not np.abs(cov - cov.T).max() <= 1e-9 * np.abs(cov).max():
+        raise ValueError(f'{label}: covariance is not finite and symmetric')
+    if not _is_pd(cov):
+        raise ValueError(f'{label}: covariance is not positive definite')
+    return cov
+
+
+@dataclass(frozen=True, eq=False)
+class ProMP:
+    """A ProMP over D named DoFs; see the module docstring for the model.
+
+    Construction copies the arrays, makes them read-only and checks shapes, finiteness,
+    symmetry and positive definiteness, so every ProMP is valid. Equality is identity: array
+    fields have no single truth value.
+    """
+
+    basis: RbfBasis
+    mean_w: np.ndarray
+    cov_w: np.ndarray
+    noise: np.ndarray
+    offset: np.ndarray
+    dof_names: tuple
+
+    def __post_init__(self):
+        if not isinstance(self.basis, RbfBasis):
+            raise ValueError(f'basis must be an RbfBasis, got {type(self.basis).__name__}')
+        offset = self._checked('offset', self.offset, None)
+        if offset.ndim != 1 or offset.shape[0] < 1:
+            raise ValueError(f'offset must have shape (D,) with D >= 1, got {offset.shape}')
+        dof = offset.shape[0]
+        dim = dof * self.basis.count
+        self._checked('mean_w', self.mean_w, (dim,))
+        self._checked('cov_w', self.cov_w, (dim, dim), square=True)
+        self._checked('noise', self.noise, (dof, dof), square=True)
+        names = tuple(self.dof_names)
+        if len(names) != dof or not all(isinstance(n, str) for n in names):
+            raise ValueError(f'dof_names must be {dof} strings, got {names!r}')
+        if len(set(names)) != dof:
+            raise ValueError(f'dof_names must be unique, got {names!r}')
+        object.__setattr__(self, 'dof_names', names)
+
+    def _checked(self, name, value, shape, square=False):
+        try:
+            array = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f'{name} is not a numeric array') from None
+        if shape is not None and array.shape != shape:
+            raise ValueError(f'{name} must have shape {shape}, got {array.shape}')
+        if not np.isfinite(array).all():
+            raise ValueError(f'{name} contains NaN or inf')
+        if square:
+            if np.abs(array - array.T).max() > 1e-9 * np.abs(array).max():
+                raise ValueError(f'{name} is not symmetric')
+            array = 0.5 * (array + array.T)
+            if not _is_pd(array):
+                raise ValueError(f'{name} is not positive definite')
+        object.__setattr__(self, name, _frozen(array))
+        return array
+
+    @property
+    def dof(self):
+        return self.offset.shape[0]
+
+    @classmethod
+    def fit(cls, demos, basis, dof_names=None, steps=100, method='ridge', ridge=1e-10,
+            jerk=DEFAULT_JERK, shrinkage=1e-6, min_noise=1e-8):
+        """Learn a ProMP from demos (list of (T, D) arrays); see `fit_weights` for the fit.
+
+        cov_w is the sample covariance of the weights shrunk towards a multiple of I,
+        cov += shrinkage * (trace(cov) / dim + 1e-12) * I, so it is never singular (a single
+        demo gives a near-zero but positive definite cov_w). noise is the diagonal of the mean
+        squared grid residual per DoF, floored at min_noise; being a plain mean, it is biased
+        low by about K / steps. offset is zero: the weights carry the level of the data.
+        """
+        shrinkage = _positive(shrinkage, 'shrinkage')
+        min_noise = _positive(min_noise, 'min_noise')
+        weights, residuals = fit_weights(demos, basis, steps, method, ridge, jerk)
+        dof = residuals.shape[2]
+        if weights.shape[0] > 1:
+            cov = np.atleast_2d(np.cov(weights, rowvar=False))
+        else:
+            cov = np.zeros((weights.shape[1], weights.shape[1]))
+        noise = np.maximum(np.mean(residuals ** 2, axis=(0, 1)), min_noise)
+        return cls(basis=basis, mean_w=weights.mean(axis=0), cov_w=_regularised(cov, shrinkage),
+                   noise=np.diag(noise), offset=np.zeros(dof),
+                   dof_names=_default_names(dof) if dof_names is None else dof_names)
+
+    def marginal(self, phase, include_noise=False):
+        """Mean and covariance of y(phase): (D,), (D, D) for a scalar; (N, D), (N, D, D)."""
+        phi = self.basis(phase)
+        dof, count = self.dof, self.basis.count
+        mean = phi @ self.mean_w.reshape(dof, count).T + self.offset
+        half = (self.cov_w.reshape(dof * count * dof, count) @ phi.T).reshape(
+            dof, count, dof, -1)
+        cov = np.einsum('nk,dken->nde', phi, half)
+        if include_noise:
+            cov = cov + self.noise
+        if np.ndim(phase) == 0:
+            return mean[0], cov[0]
+        return mean, cov
+
+    def mean_trajectory(self, steps=100):
+        """(steps, D) mean on linspace(0, 1, steps)."""
+        phi = _grid_basis(self.basis, steps)
+        return phi @ self.mean_w.reshape(self.dof, self.basis.count).T + self.offset
+
+    def sample(self, rng, count, steps=100):
+        """(count, steps, D) trajectories with weights from N(mean_w, cov_w), no noise.
+
+        rng is a numpy Generator (or a seed for np.random.default_rng).
+        """
+        rng = np.random.default_rng(rng)
+        phi = _grid_basis(self.basis, steps)
+        dof, basis_count = self.dof, self.basis.count
+        draws = rng.standard_normal((operator.index(count), dof * basis_count))
+        weights = self.mean_w + draws @ np.linalg.cholesky(self.cov_w).T
+        return (weights.reshape(-1, dof, basis_count) @ phi.T).transpose(0, 2, 1) + self.offset
+
+    def condition(self, phase, value, cov):
+        """Posterior ProMP given one observation y(phase) = value with covariance cov.
+
+        cov is a scalar variance, (D,) variances or a (D, D) matrix; it must be positive
+        definite (zero variance is rejected: an exact observation makes the update
+        singular), and OBSERVATION_FLOOR * I is added to it. phase is clipped to [0, 1].
+        """
+        phase = float(phase)
+        if not math.isfinite(phase):
+            raise ValueError(f'phase must be finite, got {phase}')
+        phi = self.basis._row(min(max(phase, 0.0), 1.0))[None]
+        dof = self.dof
+        value = np.asarray(value, dtype=float)
+        if value.shape != (dof,) or not np.isfinite(value).all():
+            raise ValueError(f'value must be a finite ({dof},) array, got {value!r}')
+        return self._kalman(phi, value[None], _observation_cov(cov, dof, 'observation'))
+
+    def condition_many(self, observations):
+        """Posterior given several (phase, value, cov) observations, all in one update.
+
+        Equivalent to conditioning on them one after the other (they are independent given
+        the weights). No observation returns this (immutable) ProMP.
+        """
+        phases, values, blocks = [], [], []
+        dof = self.dof
+        for index, (phase, value, cov) in enumerate(observations):
+            label = f'observation {index}'
+            phases.append(np.asarray(phase, dtype=float))
+            if phases[-1].ndim != 0:
+                raise ValueError(f'{label}: phase must be a scalar')
+            value = np.asarray(value, dtype=float)
+            if value.shape != (dof,) or not np.isfinite(value).all():
+                raise ValueError(f'{label}: value must be a finite ({dof},) array')
+            values.append(value)
+            blocks.append(_observation_cov(cov, dof, label))
+        if not phases:
+            return self
+        count = len(blocks)
+        diagonals = [np.broadcast_to(block, (dof,)) for block in blocks if np.ndim(block) < 2]
+        if len(diagonals) == count:
+            noise = np.concatenate(diagonals)
+        else:
+            noise = np.zeros((count, dof, count, dof))
+            for index, block in enumerate(blocks):
+                noise[index, :, index, :] = block if np.ndim(block) == 2 else np.diag(
+                    np.broadcast_to(block, (dof,)))
+            noise = noise.reshape(count * dof, count * dof)
+        return self._kalman(self.basis(np.stack(phases)), np.stack(values), noise)
+
+    def _kalman(self, phi, values, noise):
+        """Kalman update of the weights for observations at phases with basis rows phi (m, K).
+
+        noise is R as an (m D, m D) matrix, or its diagonal (a vector or one variance);
+        OBSERVATION_FLOOR is added to its diagonal.
+
+        Paper Eqs. gain / mu_update: K = C H^T S^-1 with S = H C H^T + R, mu' = mu + K (y -
+        offset - H mu). The covariance uses the Joseph form (I - KH) C (I - KH)^T + K R K^T,
+        expanded to C - K H C - C H^T K^T + K S K^T = C + U + U^T with U = (K S / 2 - C H^T)
+        K^T: only rank-(m D) products, and exactly symmetric. Unlike C - K H C it stays
+        positive semi-definite under errors in K (they only add dK S dK^T). Observation rows
+        are ordered (observation, dof); H is never formed.
+        """
+        dof, count = self.dof, self.basis.count
+        dim, rows = dof * count, phi.shape[0] * dof
+        mean, cov = self.mean_w, self.cov_w
+        cov_ht = (cov.reshape(dim * dof, count) @ phi.T).reshape(dim, dof, -1).transpose(
+            0, 2, 1).reshape(dim, rows)
+        innovation = (phi @ cov_ht.reshape(dof, count, rows)).transpose(1, 0, 2).reshape(
+            rows, rows)
+        if np.ndim(noise) == 2:
+            innovation += noise
+            innovation.flat[::rows + 1] += OBSERVATION_FLOOR
+        else:
+            innovation.flat[::rows + 1] += noise + OBSERVATION_FLOOR
+        residual = (values - self.offset - phi @ mean.reshape(dof, count).T).reshape(rows)
+        # Raw LAPACK Cholesky solve: a third of the cost of np.linalg.solve at this size.
+        _, solved, info = lapack.dposv(innovation, cov_ht.T)
+        if info != 0:
+            raise np.linalg.LinAlgError('innovation covariance is not positive definite')
+        gain = solved.T
+        half = (gain @ (0.5 * innovation) - cov_ht) @ gain.T
+        new = object.__new__(ProMP)
+        # Skips __post_init__: the update preserves every invariant it checks, and
+        # re-validating would cost more than the update itself on this per-frame path.
+        new.__dict__.update(self.__dict__, mean_w=_frozen(mean + gain @ residual),
+                            cov_w=_frozen(cov + (half + half.T)))
+        return new
+
+    def affine(self, scale, shift, dof_names=None):
+        """The ProMP of y' = scale @ y + shift exactly (scale (D', D), shift (D',)).
+
+        If scale lacks full row rank (e.g. D' > D) the mapped covariances are singular; a
+        relative jitter of 1e-10 keeps them positive definite. dof_names default to the
+        current names when D' == D, else to 'dof0', 'dof1', ...
+        """
+        scale = np.asarray(scale, dtype=float)
+        shift = np.asarray(shift, dtype=float)
+        if scale.ndim != 2 or scale.shape[1] != self.dof or scale.shape[0] < 1:
+            raise ValueError(f'scale must have shape (new_dof, {self.dof}), got {scale.shape}')
+        new_dof, count = scale.shape[0], self.basis.count
+        if shift.shape != (new_dof,):
+            raise ValueError(f'shift must have shape ({new_dof},), got {shift.shape}')
+        cov = np.einsum('ad,dkel,be->akbl', scale,
+                        self.cov_w.reshape(self.dof, count, self.dof, count), scale)
+        cov = cov.reshape(new_dof * count, new_dof * count)
+        noise = scale @ self.noise @ scale.T
+        if np.linalg.matrix_rank(scale) < new_dof:
+            cov, noise = _regularised(cov, _AFFINE_JITTER), _regularised(noise, _AFFINE_JITTER)
+        if dof_names is None:
+            dof_names = self.dof_names if new_dof == self.dof else _default_names(new_dof)
+        return replace(self, mean_w=(scale @ self.mean_w.reshape(self.dof, count)).reshape(-1),
+                       cov_w=0.5 * (cov + cov.T), noise=0.5 * (noise + noise.T),
+                       offset=scale @ self.offset + shift, dof_names=dof_names)
+
+    def save(self, path):
+        """Write a versioned npz (plain arrays only, loadable without pickle) to exactly path."""
+        with open(path, 'wb') as stream:
+            np.savez(stream, format=np.str_(FILE_FORMAT), version=np.int64(FILE_VERSION),
+                     basis_count=np.int64(self.basis.count),
+                     basis_width=np.float64(self.basis.width),
+                     basis_normalized=np.bool_(self.basis.normalized),
+                     mean_w=self.mean_w, cov_w=self.cov_w, noise=self.noise,
+                     offset=self.offset, dof_names=np.array(self.dof_names, dtype=str))
+
+    @classmethod
+    def load(cls, path):
+        """Read a file written by `save`; ValueError naming the file (and field) if invalid.
+
+        A missing or unreadable path raises the usual OSError.
+        """
+        try:
+            archive = np.load(path, allow_pickle=False)
+        except (ValueError, EOFError, zipfile.BadZipFile) as error:
+            raise ValueError(f'{path}: not an npz file ({error})') from None
+        if not isinstance(archive, np.lib.npyio.NpzFile):
+            raise ValueError(f'{path}: not an npz file (a single array)')
+        with archive:
+            fields = {name: _read_field(archive, path, name, kinds, ndim)
+                      for name, (kinds, ndim) in _FILE_FIELDS.items()}
+        if str(fields['format']) != FILE_FORMAT:
+            raise ValueError(f'{path}: field format is {fields["format"]!r}, '
+                             f'not {FILE_FORMAT!r}')
+        if int(fields['version']) != FILE_VERSION:
+            raise ValueError(f'{path}: field version is {fields["version"]}, '
+                             f'only {FILE_VERSION} is supported')
+        try:
+            basis = RbfBasis(int(fields['basis_count']), float(fields['basis_width']),
+                             bool(fields['basis_normalized']))
+            return cls(basis=basis, mean_w=fields['mean_w'], cov_w=fields['cov_w'],
+                       noise=fields['noise'], offset=fields['offset'],
+                       dof_names=tuple(str(name) for name in fields['dof_names']))
+        except ValueError as error:
+            raise ValueError(f'{path}: {error}') from None
+
+
+# name -> (allowed dtype kinds, ndim) of each field of the npz file format.
+_FILE_FIELDS = {
+    'format': ('U', 0), 'version': ('iu', 0), 'basis_count': ('iu', 0),
+    'basis_width': ('f', 0), 'basis_normalized': ('b', 0), 'mean_w': ('f', 1),
+    'cov_w': ('f', 2), 'noise': ('f', 2), 'offset': ('f', 1), 'dof_names': ('U', 1),
+}
+
+
+def _read_field(archive, path, name, kinds, ndim):
+    if name not in archive.files:
+        raise ValueError(f'{path}: missing field {name!r}')
+    try:
+        array = archive[name]
+    except (ValueError, OSError, zipfile.BadZipFile) as error:
+        raise ValueError(f'{path}: unreadable field {name!r} ({error})') from None
+    if array.dtype.kind not in kinds or array.ndim != ndim:
+        raise ValueError(f'{path}: field {name!r} has dtype {array.dtype} and {array.ndim} '
+                         f'dimensions, expected kind {kinds!r} and {ndim}')
+    return array[()] if ndim == 0 else array

@@ -1,0 +1,32 @@
+"""ProMP demonstrations: canonical right-arm angles of each person's reach.
+
+Teleoperation-style (Fritsche et al. 2015, DESIGN.md section 6): joints in the
+person's own body frame fixed at the start of the episode, then the exact inverse
+of the canonical chain. One explicit filtering step, documented here and in the
+model card: the twist is unwrapped over time (np.unwrap), so a reach that crosses
++-pi does not jump by 2 pi. Nothing is smoothed.
+"""
+import numpy as np
+
+from handshake_ros.core.arm_chain import arm_angles
+from handshake_ros.core.body_frame import estimate_body_frame
+from handshake_ros.core.kinect_joints import UPPER
+
+ANGLE_NAMES = ('shoulder_pitch', 'shoulder_roll', 'elbow_yaw', 'elbow_roll')
+PEOPLE = {'both': (0, 1), 'initiator': (0,), 'responder': (1,)}
+
+
+def person_arm_angles(joints):
+    """(T, 4) canonical right-arm angles from one person's (T, 15, 3) joints."""
+    local = estimate_body_frame(joints).to_body(joints)
+    angles = arm_angles(local[:, UPPER['ShoulderRight']], local[:, UPPER['ElbowRight']],
+                        local[:, UPPER['WristRight']])
+    angles[:, 2] = np.unwrap(angles[:, 2])
+    return angles
+
+
+def arm_demos(episodes, people='both'):
+    """Angle trajectories of the chosen people ('both', 'initiator' or 'responder')."""
+    if people not in PEOPLE:
+        raise ValueError(f'people must be one of {", ".join(PEOPLE)}, got {people!r}')
+    return [person_arm_angles(e.joints[:, p]) for e in episodes for p in PEOPLE[people]]

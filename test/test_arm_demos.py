@@ -1,0 +1,44 @@
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from handshake_ros.core.kinect_joints import UPPER_BODY_INDICES
+from handshake_ros.dataset.extraction import Episode
+from handshake_ros.learning.arm_demos import arm_demos, person_arm_angles
+from handshake_ros.synth.anthropometry import pose_joints, sample_person
+
+
+def posed(angles, seed=0):
+    person = sample_person(np.random.default_rng(seed), 1.8)
+    body = pose_joints(person, angles, np.tile([1.4, -0.1, 1.5, 0.2], (len(angles), 1)))
+    rotation = Rotation.from_euler('zyx', [2.5, -0.2, 0.1]).as_matrix()
+    return body[:, list(UPPER_BODY_INDICES)] @ rotation.T + np.array([0.4, 0.9, 3.1])
+
+
+def test_angles_of_a_posed_skeleton_in_any_frame_are_recovered():
+    t = np.linspace(0, 1, 40)[:, None]
+    angles = np.array([1.4, -0.1, 1.5, 0.2]) + t * np.array([-0.6, -0.3, 1.0, 0.9])
+    recovered = person_arm_angles(posed(angles))
+    assert np.abs(recovered - angles).max() < 1e-9
+
+
+def test_twist_crossing_pi_is_unwrapped_not_jumping():
+    t = np.linspace(0, 1, 30)
+    angles = np.column_stack([np.full(30, 0.8), np.full(30, -0.3), 2.8 + 0.8 * t,
+                              np.full(30, 1.0)])
+    recovered = person_arm_angles(posed(angles))
+    assert np.abs(np.diff(recovered[:, 2])).max() < 0.1
+    assert recovered[:, 2] == pytest.approx(angles[:, 2], abs=1e-9)
+
+
+def test_demos_from_episodes_pick_people():
+    angles = np.tile([1.4, -0.1, 1.5, 0.2], (12, 1))
+    joints = np.stack([posed(angles, 0), posed(angles, 1)], axis=1)
+    episode = Episode(source='S001C001P001R001A058', performer=1, setup=1, camera=1,
+                      replication=1, joints=joints, tracking=np.full((12, 2, 15), 2, np.int8),
+                      body_ids=(1, 2), onset_frame=0, contact_frame=11,
+                      person_onset_frames=(0, 2))
+    assert len(arm_demos([episode, episode])) == 4
+    assert len(arm_demos([episode], 'responder')) == 1
+    with pytest.raises(ValueError, match='people'):
+        arm_demos([episode], 'everyone')

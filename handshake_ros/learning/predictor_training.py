@@ -1,0 +1,140 @@
+"""Training and evaluation of the hand predictor (paper Sec. IV-A): masked MSE with each
+sequence's own final hand as label, Adam, batch 32, 200 epochs, seeded."""
+import copy
+from dataclasses import dataclass
+import statistics
+import time
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from handshake_ros.learning.hand_baselines import constant_velocity, last_observed
+from handshake_ros.learning.hand_predictor import (HandPredictor, masked_mse, pad_sequences,
+                                                   PredictorConfig)
+from handshake_ros.learning.partner_sequences import observed_step
+
+OBSERVED_FRACTIONS = {'25': 0.25, '50': 0.5, '75': 0.75, '100': 1.0}
+
+
+@dataclass(frozen=True)
+class TrainingSettings:
+    epochs: int = 200
+    batch_size: int = 32
+    learning_rate: float = 1e-3
+    seed: int = 0
+    #: Std of Gaussian noise (m) added to the joints of every training batch.
+    input_noise: float = 0.01
+    weight_decay: float = 0.0
+    dropout: float = 0.0
+
+    def __post_init__(self):
+        if self.epochs < 1 or self.batch_size < 1 or not self.learning_rate > 0:
+            raise ValueError(f'epochs and batch size must be >= 1 and the learning rate > 0, '
+                             f'got {self}')
+        if self.input_noise < 0 or self.weight_decay < 0 or not 0 <= self.dropout < 1:
+            raise ValueError(f'input noise and weight decay must be >= 0 and dropout in '
+                             f'[0, 1), got {self}')
+
+
+@dataclass
+class TrainingResult:
+    model: HandPredictor   # weights of the epoch with the lowest validation loss
+    train_loss: list       # per epoch, m^2
+    validation_loss: list
+    test_loss: list
+    best_epoch: int        # 1-based
+    seconds: float
+
+
+def _tensors(sequences):
+    inputs, mask = pad_sequences([s.joints.reshape(len(s.joints), -1) for s in sequences])
+    labels = torch.from_numpy(np.array([s.label for s in sequences], dtype=np.float32))
+    return inputs, mask, labels
+
+
+def _loss(model, inputs, mask, labels):
+    with torch.no_grad():
+        return float(masked_mse(model(inputs), labels, mask))
+
+
+def train_predictor(train, validation, test, settings=TrainingSettings(), quiet=False):
+    """Fit a HandPredictor on `train`, keep the epoch that does best on `validation`.
+
+    The network overfits the training performers after a few tens of epochs, so the
+    weights of the best validation epoch are kept (early stopping without stopping:
+    all epochs run, so the curves show the whole story). `test` is only reported.
+    """
+    if not train or not validation:
+        raise ValueError('need training and validation sequences')
+    torch.manual_seed(settings.seed)
+    rng = np.random.default_rng(settings.seed)
+    model = HandPredictor(PredictorConfig(dropout=settings.dropout))
+    model.set_normalisation(np.concatenate([s.joints.reshape(len(s.joints), -1) for s in train]),
+                            np.array([s.label for s in train]))
+    optimiser = torch.optim.Adam(model.parameters(), lr=settings.learning_rate,
+                                 weight_decay=settings.weight_decay)
+    inputs, mask, labels = _tensors(train)
+    lengths = mask.sum(dim=1).long()
+    validation_tensors = _tensors(validation)
+    test_tensors = _tensors(test) if test else None
+    train_curve, validation_curve, test_curve = [], [], []
+    best_state, best_epoch = None, 0
+    start = time.perf_counter()
+    bar = tqdm(range(settings.epochs), desc='hand predictor', unit='epoch', disable=quiet)
+    for _ in bar:
+        model.train()
+        order = torch.from_numpy(rng.permutation(len(train)))
+        for first in range(0, len(order), settings.batch_size):
+            batch = order[first:first + settings.batch_size]
+            steps = int(lengths[batch].max())
+            optimiser.zero_grad()
+            x = inputs[batch, :steps]
+            if settings.input_noise:
+                x = x + settings.input_noise * torch.randn(x.shape)
+            loss = masked_mse(model(x), labels[batch], mask[batch, :steps])
+            loss.backward()
+            optimiser.step()
+        model.eval()
+        train_curve.append(_loss(model, inputs, mask, labels))
+        validation_curve.append(_loss(model, *validation_tensors))
+        test_curve.append(_loss(model, *test_tensors) if test_tensors else float('nan'))
+        if validation_curve[-1] <= min(validation_curve):
+            best_state = copy.deepcopy(model.state_dict())
+            best_epoch = len(validation_curve)
+        bar.set_postfix(train=f'{train_curve[-1]:.2e}', val=f'{validation_curve[-1]:.2e}',
+                        test=f'{test_curve[-1]:.2e}')
+    model.load_state_dict(best_state)
+    return TrainingResult(model=model.eval(), train_loss=train_curve,
+                          validation_loss=validation_curve, test_loss=test_curve,
+                          best_epoch=best_epoch, seconds=time.perf_counter() - start)
+
+
+def predict_sequences(model, sequences):
+    """Per-frame predictions (T_i, 3) of the batch forward pass for each sequence."""
+    inputs, _, _ = _tensors(sequences)
+    with torch.no_grad():
+        out = model.eval()(inputs).numpy().astype(float)
+    return [out[i, :len(s.joints)] for i, s in enumerate(sequences)]
+
+
+def final_hand_errors(predictions, sequences):
+    """Mean distance (m) to the final hand after observing 25/50/75/100 % of each sequence."""
+    errors = {}
+    for key, fraction in OBSERVED_FRACTIONS.items():
+        distances = [np.linalg.norm(p[observed_step(len(s.joints), fraction)] - s.label)
+                     for p, s in zip(predictions, sequences)]
+        errors[key] = round(float(np.mean(distances)), 4)
+    return errors
+
+
+def evaluate(model, train, test):
+    """Test errors of the predictor and of both baselines, in metres."""
+    expected = statistics.median(len(s.joints) for s in train)
+    return {
+        'predictor': final_hand_errors(predict_sequences(model, test), test),
+        'last_observed': final_hand_errors([last_observed(s.hand) for s in test], test),
+        'constant_velocity': final_hand_errors(
+            [constant_velocity(s.hand, expected) for s in test], test),
+        'expected_length_frames': expected,
+    }

@@ -1,0 +1,122 @@
+import numpy as np
+import pytest
+import torch
+
+from handshake_ros.learning.hand_baselines import constant_velocity, last_observed
+from handshake_ros.learning.hand_predictor import (HandPredictor, load_predictor, masked_mse,
+                                                   OnlineHandPredictor, pad_sequences,
+                                                   save_predictor)
+from handshake_ros.learning.partner_sequences import PartnerSequence
+from handshake_ros.learning.predictor_training import (final_hand_errors, predict_sequences,
+                                                       train_predictor, TrainingSettings)
+
+
+def random_model(seed=0):
+    torch.manual_seed(seed)
+    model = HandPredictor()
+    rng = np.random.default_rng(seed)
+    model.set_normalisation(rng.normal(0.2, 0.5, (200, 45)), rng.normal(0.4, 0.1, (50, 3)))
+    return model.eval()
+
+
+def toy_sequences(count, seed=0):
+    """Reaches whose end point is readable from the start of the motion."""
+    rng = np.random.default_rng(seed)
+    sequences = []
+    for i in range(count):
+        length = int(rng.integers(15, 30))
+        end = rng.normal([0.45, -0.1, 0.1], 0.08)
+        s = np.linspace(0, 1, length)[:, None] ** 2 * (3 - 2 * np.linspace(0, 1, length)[:, None])
+        joints = np.tile(rng.normal(0, 0.05, (1, 15, 3)), (length, 1, 1))
+        joints[:, 11] = np.array([0.0, -0.2, -0.3]) + s * (end - [0.0, -0.2, -0.3])
+        joints += rng.normal(0, 0.005, joints.shape)
+        sequences.append(PartnerSequence(joints=joints, label=joints[-1, 11].copy(),
+                                         performer=i % 5, source=f's{i}', person=0))
+    return sequences
+
+
+@torch.no_grad()
+def test_shapes_and_padding_never_change_the_loss():
+    model = random_model()
+    seqs = [np.random.default_rng(i).normal(size=(n, 45)) for i, n in enumerate((5, 9, 7))]
+    inputs, mask = pad_sequences(seqs)
+    assert inputs.shape == (3, 9, 45) and mask.sum() == 21
+    out = model(inputs)
+    assert out.shape == (3, 9, 3)
+    labels = torch.randn(3, 3)
+    loss = masked_mse(out, labels, mask)
+    garbage = inputs.clone()
+    garbage[mask == 0] = 1e3
+    longer = torch.cat([garbage, torch.full((3, 4, 45), -7.0)], dim=1)
+    longer_mask = torch.cat([mask, torch.zeros(3, 4)], dim=1)
+    assert float(masked_mse(model(longer), labels, longer_mask)) == pytest.approx(float(loss),
+                                                                                  rel=1e-6)
+    # A step that is not padding does count.
+    mask[0, 0] = 0.0
+    assert float(masked_mse(out, labels, mask)) != pytest.approx(float(loss), rel=1e-6)
+
+
+def test_online_equals_batch_and_is_deterministic():
+    model = random_model(1)
+    joints = np.random.default_rng(2).normal(0.3, 0.4, (40, 15, 3))
+    with torch.no_grad():
+        batch = model(torch.tensor(joints.reshape(1, 40, 45), dtype=torch.float32))[0].numpy()
+    online = OnlineHandPredictor(model)
+    first = np.array([online.step(j) for j in joints])
+    assert np.abs(first - batch).max() < 1e-5
+    online.reset()
+    again = np.array([online.step(j) for j in joints])
+    assert np.array_equal(first, again) and online.steps == 40
+
+
+def test_save_load_round_trip_and_bad_files(tmp_path):
+    model = random_model(3)
+    save_predictor(model, tmp_path / 'p.pt')
+    loaded = load_predictor(tmp_path / 'p.pt')
+    x = torch.randn(2, 6, 45)
+    with torch.no_grad():
+        assert torch.equal(model(x), loaded(x))
+    assert not loaded.training
+    (tmp_path / 'bad.pt').write_bytes(b'not a checkpoint')
+    (tmp_path / 'bad.json').write_text((tmp_path / 'p.json').read_text())
+    with pytest.raises(ValueError, match='bad.pt'):
+        load_predictor(tmp_path / 'bad.pt')
+
+    class Evil:
+        def __reduce__(self):
+            return (print, ('executed',))
+
+    torch.save({'x': Evil()}, tmp_path / 'evil.pt')
+    (tmp_path / 'evil.json').write_text((tmp_path / 'p.json').read_text())
+    with pytest.raises(ValueError, match='evil.pt'):
+        load_predictor(tmp_path / 'evil.pt')
+
+
+def test_a_short_training_run_learns():
+    train, validation, test = toy_sequences(64, 0), toy_sequences(16, 2), toy_sequences(16, 1)
+    settings = TrainingSettings(epochs=25, seed=0)
+    result = train_predictor(train, validation, test, settings, quiet=True)
+    assert result.train_loss[-1] < 0.3 * result.train_loss[0]
+    assert len(result.test_loss) == 25 and np.isfinite(result.test_loss).all()
+    best = result.validation_loss[result.best_epoch - 1]
+    assert best == min(result.validation_loss)
+    # The kept weights are those of the best validation epoch.
+    predictions = predict_sequences(result.model, validation)
+    squared = np.concatenate([((p - s.label) ** 2).sum(axis=1)
+                              for p, s in zip(predictions, validation)])
+    assert squared.mean() == pytest.approx(best, rel=1e-4)
+    kept = final_hand_errors(predictions, validation)
+    again = train_predictor(train, validation, test, settings, quiet=True)
+    assert again.train_loss == result.train_loss and again.best_epoch == result.best_epoch
+    assert final_hand_errors(predict_sequences(again.model, validation), validation) == kept
+    errors = final_hand_errors(predict_sequences(result.model, test), test)
+    stay = final_hand_errors([last_observed(s.hand) for s in test], test)
+    assert errors['25'] < stay['25']
+
+
+def test_baselines():
+    hand = np.linspace([0.0, 0.0, 0.0], [0.3, 0.0, 0.3], 10)
+    assert np.array_equal(last_observed(hand), hand)
+    predicted = constant_velocity(hand, expected_length=10)
+    assert predicted[3:] == pytest.approx(np.tile(hand[-1], (7, 1)), abs=1e-12)
+    assert predicted[0] == pytest.approx(hand[0])

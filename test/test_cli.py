@@ -110,3 +110,41 @@ def test_unreadable_file_is_rejected_not_fatal(tmp_path, small_corpus):
     assert run_dataset(tmp_path, small_corpus) == 0
     report = json.loads((tmp_path / 'r.json').read_text())
     assert report['rejected'] == {'unreadable_file': 1} and report['episodes'] == 2
+
+
+def test_train_on_a_tiny_corpus_writes_models_report_and_plots(tmp_path, capsys):
+    data = tmp_path / 'd'
+    assert main(['synth', '--out', str(data), '--count', '10', '--seed', '4', '--clean',
+                 '--quiet']) == 0
+    episodes = tmp_path / 'e.npz'
+    assert main(['dataset', '--ntu-dir', str(data), '--out', str(episodes), '--report',
+                 str(tmp_path / 'r.json'), '--quiet']) == 0
+    out = tmp_path / 'models'
+    assert main(['train', '--data', str(episodes), '--out', str(out), '--epochs', '2',
+                 '--quiet']) == 0
+    report = json.loads((out / 'training_report.json').read_text())
+    for section in (report['predictor']['test_error_m'], report['baselines']['last_observed'],
+                    report['baselines']['constant_velocity']):
+        assert set(section) == {'25', '50', '75', '100'}
+        assert all(np.isfinite(v) and v >= 0 for v in section.values())
+    assert report['predictor']['epochs'] == 2 and report['predictor']['train_seconds'] > 0
+    assert report['promp']['demos'] == 2 * report['data']['episodes']
+    assert set(report['promp']['reconstruction_rmse_rad']) == {
+        'shoulder_pitch', 'shoulder_roll', 'elbow_yaw', 'elbow_roll'}
+    assert set(report['data']['train_performers']).isdisjoint(report['data']['test_performers'])
+    for name in ('hand_predictor.pt', 'hand_predictor.json', 'reach_promp.npz', 'loss.png',
+                 'promp.png'):
+        assert (out / name).stat().st_size > 0
+    assert 'hand predictor: 2 epochs' in capsys.readouterr().out
+
+
+def test_bench_writes_its_numbers(tmp_path, capsys):
+    out = tmp_path / 'bench.json'
+    assert main(['bench', '--frames', '300', '--json', str(out)]) == 0
+    result = json.loads(out.read_text())
+    for stage in ('lstm_step_numpy', 'lstm_step_torch', 'lstm_rerun_history_torch',
+                  'fit_200x4', 'condition', 'mean_trajectory_100'):
+        numbers = result['stages'][stage]
+        assert 0 < numbers['p50_us'] <= numbers['p99_us']
+    assert result['speedup_lstm_step_vs_rerun_p50'] > 0
+    assert 'lstm_step_numpy' in capsys.readouterr().out

@@ -2,9 +2,9 @@
 import argparse
 import sys
 
-from handshake_ros.cli import dataset_command, synth_command
+from handshake_ros.cli import bench_command, dataset_command, synth_command, train_command
 
-COMMANDS = (synth_command, dataset_command)
+COMMANDS = (synth_command, dataset_command, train_command, bench_command)
 
 
 def build_parser():

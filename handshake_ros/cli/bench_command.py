@@ -1,0 +1,53 @@
+"""`handshake bench`: per-call latency of the learnt parts, measured on this machine."""
+import json
+from pathlib import Path
+
+import torch
+
+from handshake_ros.core.promp_benchmark import benchmark_promp
+from handshake_ros.learning.hand_predictor import HandPredictor, load_predictor
+from handshake_ros.learning.predictor_benchmark import benchmark_predictor
+from handshake_ros.model_files import default_model_dir
+
+PREDICTOR_FILE = 'hand_predictor.pt'
+
+
+def add_parser(sub):
+    parser = sub.add_parser(
+        'bench', help='measure per-frame latency (p50/p99, microseconds)',
+        description='Single-threaded latency of the online hand predictor (our numpy step, '
+                    'torch with carried state, and torch re-run over the whole history as '
+                    'the earlier public code did) and of the ProMP (fit of 200 demos x 4 DoF, '
+                    'one conditioning, a 100-step mean trajectory). Reports what it '
+                    'measured; nothing is asserted.')
+    parser.add_argument('--frames', type=int, default=10000,
+                        help='timed frames per stage after warm-up (default: %(default)s)')
+    parser.add_argument('--models', metavar='DIR', default=None,
+                        help='folder with hand_predictor.pt (default: the shipped models)')
+    parser.add_argument('--json', metavar='FILE', help='also write the numbers as JSON')
+    parser.set_defaults(run=run)
+
+
+def run(args):
+    if args.frames < 100:
+        raise ValueError(f'--frames must be at least 100, got {args.frames}')
+    torch.set_num_threads(1)
+    folder = Path(args.models) if args.models else default_model_dir()
+    path = folder / PREDICTOR_FILE
+    model = load_predictor(path) if path.is_file() else HandPredictor().eval()
+    stages = benchmark_predictor(model, frames=args.frames)
+    stages.update(benchmark_promp(repeats=args.frames))
+    result = {'threads': 1, 'frames': args.frames,
+              'predictor_weights': str(path) if path.is_file() else 'untrained (same cost)',
+              'stages': stages,
+              'speedup_lstm_step_vs_rerun_p50': round(
+                  stages['lstm_rerun_history_torch']['p50_us']
+                  / stages['lstm_step_numpy']['p50_us'], 1)}
+    width = max(len(name) for name in stages)
+    print(f'{"stage":<{width}}  {"p50 us":>9}  {"p99 us":>9}')
+    for name, numbers in stages.items():
+        print(f'{name:<{width}}  {numbers["p50_us"]:>9.2f}  {numbers["p99_us"]:>9.2f}')
+    print(f'online numpy LSTM step vs re-running torch over the history: '
+          f'{result["speedup_lstm_step_vs_rerun_p50"]}x faster at p50')
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=1) + '\n')

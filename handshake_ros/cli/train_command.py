@@ -1,0 +1,130 @@
+"""`handshake train`: the hand predictor and the reaching ProMP from an episode file."""
+from dataclasses import asdict
+import json
+from pathlib import Path
+
+from handshake_ros.core.promp import BASIS_PRESETS
+from handshake_ros.dataset.episode_store import load_episodes
+from handshake_ros.dataset.subject_split import split_by_performer
+from handshake_ros.learning.arm_demos import ANGLE_NAMES, arm_demos, PEOPLE
+from handshake_ros.learning.basis_selection import compare_bases
+from handshake_ros.learning.hand_predictor import save_predictor
+from handshake_ros.learning.partner_sequences import partner_sequences
+from handshake_ros.learning.predictor_training import (evaluate, train_predictor,
+                                                       TrainingSettings)
+from handshake_ros.learning.training_plots import plot_losses, plot_promp
+
+PREDICTOR_FILE = 'hand_predictor.pt'
+PROMP_FILE = 'reach_promp.npz'
+
+
+def add_parser(sub):
+    defaults = TrainingSettings()
+    parser = sub.add_parser(
+        'train', help='train the hand predictor (LSTM) and the reaching ProMP',
+        description='Train the online hand predictor (2-layer LSTM, hidden 64) on the '
+                    'partners of the episodes, split by performer, and learn a ProMP of the '
+                    'canonical right-arm angles of the reaches. Writes the models, '
+                    'training_report.json (test errors vs. baselines, ProMP reconstruction '
+                    'error), loss.png and promp.png into DIR.')
+    parser.add_argument('--data', required=True, metavar='FILE.npz',
+                        help='episode file from `handshake dataset`')
+    parser.add_argument('--out', required=True, metavar='DIR', help='output folder')
+    parser.add_argument('--epochs', type=int, default=defaults.epochs,
+                        help='training epochs (default: %(default)s)')
+    parser.add_argument('--batch-size', type=int, default=defaults.batch_size,
+                        help='default: %(default)s')
+    parser.add_argument('--learning-rate', type=float, default=defaults.learning_rate,
+                        help='Adam step size (default: %(default)s)')
+    parser.add_argument('--seed', type=int, default=defaults.seed,
+                        help='seed of the split, initialisation and shuffling (default: '
+                             '%(default)s)')
+    parser.add_argument('--test-fraction', type=float, default=0.2,
+                        help='share of performers held out for testing (default: %(default)s)')
+    parser.add_argument('--validation-fraction', type=float, default=0.15,
+                        help='share of the training performers used to pick the best epoch '
+                             '(default: %(default)s)')
+    parser.add_argument('--input-noise', type=float, default=defaults.input_noise, metavar='M',
+                        help='std of the noise added to training inputs (default: %(default)s m)')
+    parser.add_argument('--basis', default='auto',
+                        help='ProMP basis preset (%s), or "auto": the one under which a ProMP '
+                             'fitted on the training performers best explains the test '
+                             "performers' reaches (default: %%(default)s)"
+                             % ', '.join(BASIS_PRESETS))
+    parser.add_argument('--promp-people', choices=sorted(PEOPLE), default='both',
+                        help='whose reaches are ProMP demonstrations (default: %(default)s)')
+    parser.add_argument('--quiet', action='store_true', help='no progress bar')
+    parser.set_defaults(run=run)
+
+
+def _performers(episodes, indices):
+    return sorted({episodes[i].performer for i in indices})
+
+
+def run(args):
+    settings = TrainingSettings(epochs=args.epochs, batch_size=args.batch_size,
+                                learning_rate=args.learning_rate, seed=args.seed,
+                                input_noise=args.input_noise)
+    data = load_episodes(args.data)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    episodes = data.episodes
+    train_idx, test_idx = split_by_performer(data.performers, args.test_fraction, args.seed)
+    fit_rel, val_rel = split_by_performer(data.performers[train_idx], args.validation_fraction,
+                                          args.seed + 1)
+    fit_idx, val_idx = train_idx[fit_rel], train_idx[val_rel]
+    train = partner_sequences([episodes[i] for i in fit_idx])
+    validation = partner_sequences([episodes[i] for i in val_idx])
+    test = partner_sequences([episodes[i] for i in test_idx])
+    result = train_predictor(train, validation, test, settings, quiet=args.quiet)
+    save_predictor(result.model, out / PREDICTOR_FILE)
+    errors = evaluate(result.model, train, test)
+
+    train_demos = arm_demos([episodes[i] for i in train_idx], args.promp_people)
+    test_demos = arm_demos([episodes[i] for i in test_idx], args.promp_people)
+    demos = train_demos + test_demos
+    promp, basis_name, rmse, candidates = compare_bases(train_demos, test_demos, args.basis,
+                                                        ANGLE_NAMES)
+    promp.save(out / PROMP_FILE)
+    plot_losses(out / 'loss.png', result)
+    plot_promp(out / 'promp.png', promp, demos)
+    report = {
+        'data': {'file': str(args.data), 'episodes': len(episodes),
+                 'train_episodes': len(fit_idx), 'validation_episodes': len(val_idx),
+                 'test_episodes': len(test_idx),
+                 'train_performers': _performers(episodes, fit_idx),
+                 'validation_performers': _performers(episodes, val_idx),
+                 'test_performers': _performers(episodes, test_idx), 'fps': data.fps},
+        'predictor': {
+            'file': PREDICTOR_FILE, 'test_error_m': errors['predictor'],
+            'epochs': settings.epochs, 'train_seconds': round(result.seconds, 2),
+            'best_epoch': result.best_epoch,
+            'sequences': {'train': len(train), 'validation': len(validation),
+                          'test': len(test)},
+            'loss_at_best_epoch_m2': {
+                'train': result.train_loss[result.best_epoch - 1],
+                'validation': result.validation_loss[result.best_epoch - 1],
+                'test': result.test_loss[result.best_epoch - 1]},
+            'settings': asdict(settings), 'architecture': asdict(result.model.config)},
+        'baselines': {'last_observed': errors['last_observed'],
+                      'constant_velocity': errors['constant_velocity'],
+                      'expected_length_frames': errors['expected_length_frames']},
+        'promp': {'file': PROMP_FILE, 'demos': len(demos), 'people': args.promp_people,
+                  'basis': {'name': basis_name, **asdict(promp.basis)},
+                  'reconstruction_rmse_rad': dict(zip(ANGLE_NAMES,
+                                                      [round(float(v), 5) for v in rmse])),
+                  'basis_candidates': candidates,
+                  'basis_rule': 'preset with the highest log-likelihood of the test '
+                                'performers trajectories under a ProMP fitted on the '
+                                'training performers'},
+    }
+    (out / 'training_report.json').write_text(json.dumps(report, indent=1) + '\n')
+    e, b = errors['predictor'], errors
+    print(f'hand predictor: {settings.epochs} epochs in {result.seconds:.1f} s (best validation '
+          f'epoch {result.best_epoch}); mean final-hand error on the test split (m) after '
+          f'25/50/75/100 % observed: '
+          f'{e["25"]}/{e["50"]}/{e["75"]}/{e["100"]} (last observed '
+          f'{"/".join(str(v) for v in b["last_observed"].values())}, constant velocity '
+          f'{"/".join(str(v) for v in b["constant_velocity"].values())})')
+    print(f'ProMP: {len(demos)} demos, basis {basis_name} ({promp.basis.count} bases), '
+          f'reconstruction RMSE {", ".join(f"{v:.4f}" for v in rmse)} rad; wrote {out}')

@@ -26,9 +26,11 @@ def test_twist_crossing_pi_is_unwrapped_not_jumping():
     t = np.linspace(0, 1, 30)
     angles = np.column_stack([np.full(30, 0.8), np.full(30, -0.3), 2.8 + 0.8 * t,
                               np.full(30, 1.0)])
-    recovered = person_arm_angles(posed(angles))
-    assert np.abs(np.diff(recovered[:, 2])).max() < 0.1
-    assert recovered[:, 2] == pytest.approx(angles[:, 2], abs=1e-9)
+    twist = person_arm_angles(posed(angles))[:, 2]
+    assert np.abs(np.diff(twist)).max() < 0.1
+    # The same angles up to one whole turn, placed so that the median is in (-pi, pi].
+    assert twist == pytest.approx(angles[:, 2] - 2 * np.pi, abs=1e-9)
+    assert -np.pi < np.median(twist) <= np.pi
 
 
 def test_demos_from_episodes_pick_people():
@@ -42,3 +44,11 @@ def test_demos_from_episodes_pick_people():
     assert len(arm_demos([episode], 'responder')) == 1
     with pytest.raises(ValueError, match='people'):
         arm_demos([episode], 'everyone')
+
+
+def test_a_demo_starting_on_the_other_side_of_pi_stays_on_the_main_turn():
+    angles = np.column_stack([np.full(20, 0.8), np.full(20, -0.3),
+                              np.r_[-3.1, np.linspace(3.05, 2.5, 19)], np.full(20, 1.0)])
+    twist = person_arm_angles(posed(angles))[:, 2]
+    assert twist[1:] == pytest.approx(angles[1:, 2], abs=1e-9)
+    assert twist[0] == pytest.approx(-3.1 + 2 * np.pi, abs=1e-9)

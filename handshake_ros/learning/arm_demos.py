@@ -2,9 +2,11 @@
 
 Teleoperation-style (Fritsche et al. 2015, DESIGN.md section 6): joints in the
 person's own body frame fixed at the start of the episode, then the exact inverse
-of the canonical chain. One explicit filtering step, documented here and in the
-model card: the twist is unwrapped over time (np.unwrap), so a reach that crosses
-+-pi does not jump by 2 pi. Nothing is smoothed.
+of the canonical chain. One explicit step, documented here and in the model card:
+the twist is unwrapped over time (np.unwrap), so a reach that crosses +-pi does not
+jump by 2 pi, and then moved by whole turns so that its median lies in (-pi, pi]
+(otherwise a noisy first frame decides on which turn a whole demo sits). Nothing is
+smoothed.
 """
 import numpy as np
 
@@ -21,7 +23,9 @@ def person_arm_angles(joints):
     local = estimate_body_frame(joints).to_body(joints)
     angles = arm_angles(local[:, UPPER['ShoulderRight']], local[:, UPPER['ElbowRight']],
                         local[:, UPPER['WristRight']])
-    angles[:, 2] = np.unwrap(angles[:, 2])
+    twist = np.unwrap(angles[:, 2])
+    turns = np.ceil((np.median(twist) - np.pi) / (2 * np.pi))
+    angles[:, 2] = twist - 2 * np.pi * turns
     return angles
 
 

@@ -3,6 +3,8 @@ plain pip install (<prefix>/share/handshake_ros/models) or the colcon/ament shar
 from pathlib import Path
 import sys
 
+PREDICTOR_FILE = 'hand_predictor.pt'
+PROMP_FILE = 'reach_promp.npz'
 _SOURCE_MODELS = Path(__file__).resolve().parents[1] / 'models'
 _PREFIX_MODELS = Path(sys.prefix) / 'share' / 'handshake_ros' / 'models'
 

@@ -1,15 +1,17 @@
 """`handshake bench`: per-call latency of the learnt parts, measured on this machine."""
+import itertools
 import json
 from pathlib import Path
 
+import numpy as np
 import torch
 
+from handshake_ros.core.latency import time_call
+from handshake_ros.core.promp import ProMP
 from handshake_ros.core.promp_benchmark import benchmark_promp
 from handshake_ros.learning.hand_predictor import HandPredictor, load_predictor
 from handshake_ros.learning.predictor_benchmark import benchmark_predictor
-from handshake_ros.model_files import default_model_dir
-
-PREDICTOR_FILE = 'hand_predictor.pt'
+from handshake_ros.model_files import default_model_dir, PREDICTOR_FILE, PROMP_FILE
 
 
 def add_parser(sub):
@@ -28,6 +30,14 @@ def add_parser(sub):
     parser.set_defaults(run=run)
 
 
+def _condition_cost(promp, repeats):
+    """One joint-space conditioning of the shipped ProMP at a changing phase."""
+    phases = itertools.cycle(np.linspace(0.05, 0.95, 37))
+    value = promp.marginal(0.5)[0]
+    variances = np.full(promp.dof, 1e-4)
+    return time_call(lambda: promp.condition(next(phases), value, variances), repeats)
+
+
 def run(args):
     if args.frames < 100:
         raise ValueError(f'--frames must be at least 100, got {args.frames}')
@@ -37,6 +47,9 @@ def run(args):
     model = load_predictor(path) if path.is_file() else HandPredictor().eval()
     stages = benchmark_predictor(model, frames=args.frames)
     stages.update(benchmark_promp(repeats=args.frames))
+    promp_path = folder / PROMP_FILE
+    if promp_path.is_file():
+        stages['condition_shipped_promp'] = _condition_cost(ProMP.load(promp_path), args.frames)
     result = {'threads': 1, 'frames': args.frames,
               'predictor_weights': str(path) if path.is_file() else 'untrained (same cost)',
               'stages': stages,

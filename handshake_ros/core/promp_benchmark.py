@@ -4,14 +4,12 @@ Budgets: fit of 200 demos x 4 DoF < 5 ms, one condition (D=4, K=8) < 30 us,
 mean_trajectory(100) < 10 us. A benchmark, not a test: the numbers depend on the machine.
 """
 import itertools
-import time
 
 import numpy as np
 
+from handshake_ros.core.latency import time_call
 from handshake_ros.core.min_jerk import min_jerk
 from handshake_ros.core.promp import BASIS_PRESETS, ProMP
-
-_WARMUP = 20
 
 
 def synthetic_demos(rng, count=200, dof=4, frames=(30, 50)):
@@ -22,18 +20,6 @@ def synthetic_demos(rng, count=200, dof=4, frames=(30, 50)):
         start, amplitude, wave, shift = rng.normal(size=(4, dof))
         demos.append(start + amplitude * min_jerk(t) + 0.1 * wave * np.sin(3.0 * t + shift))
     return demos
-
-
-def _time(call, repeats):
-    for _ in range(_WARMUP):
-        call()
-    samples = np.empty(repeats)
-    for index in range(repeats):
-        start = time.perf_counter_ns()
-        call()
-        samples[index] = time.perf_counter_ns() - start
-    return {'p50_us': float(np.median(samples)) / 1e3,
-            'p99_us': float(np.percentile(samples, 99)) / 1e3, 'repeats': repeats}
 
 
 def benchmark_promp(repeats=2000, seed=0):
@@ -57,8 +43,8 @@ def benchmark_promp(repeats=2000, seed=0):
         return promp.condition(phase, values[int(phase * 63)], cov)
 
     return {
-        'fit_200x4': _time(lambda: ProMP.fit(demos, promp.basis), max(1, repeats // 20)),
-        'condition': _time(lambda: condition(variances), repeats),
-        'condition_full_cov': _time(lambda: condition(full_cov), repeats),
-        'mean_trajectory_100': _time(lambda: promp.mean_trajectory(100), repeats),
+        'fit_200x4': time_call(lambda: ProMP.fit(demos, promp.basis), max(1, repeats // 20)),
+        'condition': time_call(lambda: condition(variances), repeats),
+        'condition_full_cov': time_call(lambda: condition(full_cov), repeats),
+        'mean_trajectory_100': time_call(lambda: promp.mean_trajectory(100), repeats),
     }

@@ -33,15 +33,20 @@ def test_twist_crossing_pi_is_unwrapped_not_jumping():
     assert -np.pi < np.median(twist) <= np.pi
 
 
-def test_demos_from_episodes_pick_people():
-    angles = np.tile([1.4, -0.1, 1.5, 0.2], (12, 1))
-    joints = np.stack([posed(angles, 0), posed(angles, 1)], axis=1)
+def test_demos_pick_people_and_start_at_their_own_onset():
+    t = np.linspace(0, 1, 12)[:, None]
+    initiator = np.array([1.4, -0.1, 1.5, 0.2]) + t * np.array([-0.5, -0.2, 0.3, 0.8])
+    responder = np.array([1.3, -0.2, 1.4, 0.3]) + t * np.array([-0.3, -0.1, 0.2, 0.6])
+    joints = np.stack([posed(initiator, 0), posed(responder, 1)], axis=1)
     episode = Episode(source='S001C001P001R001A058', performer=1, setup=1, camera=1,
                       replication=1, joints=joints, tracking=np.full((12, 2, 15), 2, np.int8),
-                      body_ids=(1, 2), onset_frame=0, contact_frame=11,
-                      person_onset_frames=(0, 2))
-    assert len(arm_demos([episode, episode])) == 4
-    assert len(arm_demos([episode], 'responder')) == 1
+                      body_ids=(1, 2), onset_frame=10, contact_frame=21,
+                      person_onset_frames=(10, 13))
+    [mine] = arm_demos([episode])
+    assert mine == pytest.approx(responder[3:], abs=1e-9)
+    [first] = arm_demos([episode], 'initiator')
+    assert first == pytest.approx(initiator, abs=1e-9)
+    assert len(arm_demos([episode, episode], 'both')) == 4
     with pytest.raises(ValueError, match='people'):
         arm_demos([episode], 'everyone')
 

@@ -10,7 +10,7 @@ def demos_from(promp, count, seed, noise=0.01):
     return list(trajectories + rng.normal(0, noise, trajectories.shape))
 
 
-def test_the_basis_that_made_the_data_explains_new_data_best():
+def test_held_out_likelihood_prefers_a_basis_that_can_represent_the_data():
     rng = np.random.default_rng(0)
     basis = BASIS_PRESETS['k8']
     truth = ProMP(basis=basis, mean_w=rng.normal(0, 0.5, 2 * basis.count),
@@ -20,7 +20,8 @@ def test_the_basis_that_made_the_data_explains_new_data_best():
     coarse = ProMP.fit(train, BASIS_PRESETS['paper'])
     right = ProMP.fit(train, basis)
     assert held_out_log_likelihood(right, held_out) > held_out_log_likelihood(coarse, held_out)
-    promp, name, rmse, candidates = compare_bases(train, held_out, dof_names=('a', 'b'))
+    promp, name, rmse, candidates = compare_bases(train, held_out, train + held_out,
+                                                  dof_names=('a', 'b'))
     assert name != 'paper' and set(candidates) == set(BASIS_PRESETS)
     assert promp.dof_names == ('a', 'b') and rmse.shape == (2,)
     assert candidates[name]['held_out_log_likelihood'] == max(
@@ -32,5 +33,5 @@ def test_the_basis_that_made_the_data_explains_new_data_best():
 def test_a_named_basis_is_used_as_is():
     rng = np.random.default_rng(3)
     demos = [np.cumsum(rng.normal(0, 0.02, (30, 2)), axis=0) for _ in range(20)]
-    promp, name, _, candidates = compare_bases(demos[:15], demos[15:], choice='k5')
+    promp, name, _, candidates = compare_bases(demos[:15], demos[15:], demos, choice='k5')
     assert name == 'k5' and list(candidates) == ['k5'] and promp.basis.count == 5

@@ -128,7 +128,10 @@ def test_train_on_a_tiny_corpus_writes_models_report_and_plots(tmp_path, capsys)
         assert set(section) == {'25', '50', '75', '100'}
         assert all(np.isfinite(v) and v >= 0 for v in section.values())
     assert report['predictor']['epochs'] == 2 and report['predictor']['train_seconds'] > 0
-    assert report['promp']['demos'] == 2 * report['data']['episodes']
+    assert report['promp']['demos'] == report['data']['episodes']
+    assert 'expected_length_frames' in report['baseline_settings']
+    assert set(report['data']['validation_performers']).isdisjoint(
+        report['data']['train_performers'] + report['data']['test_performers'])
     assert set(report['promp']['reconstruction_rmse_rad']) == {
         'shoulder_pitch', 'shoulder_roll', 'elbow_yaw', 'elbow_roll'}
     assert set(report['data']['train_performers']).isdisjoint(report['data']['test_performers'])
@@ -148,3 +151,19 @@ def test_bench_writes_its_numbers(tmp_path, capsys):
         assert 0 < numbers['p50_us'] <= numbers['p99_us']
     assert result['speedup_lstm_step_vs_rerun_p50'] > 0
     assert 'lstm_step_numpy' in capsys.readouterr().out
+
+
+def test_train_and_bench_refuse_bad_input(tmp_path, capsys, small_corpus):
+    broken = tmp_path / 'broken.npz'
+    broken.write_bytes(b'PK\x03\x04 truncated')
+    assert main(['train', '--data', str(broken), '--out', str(tmp_path / 'm')]) == 2
+    assert 'broken.npz' in capsys.readouterr().err
+    two = tmp_path / 'two.npz'
+    assert run_dataset(tmp_path, small_corpus) == 0
+    (tmp_path / 'e.npz').rename(two)
+    assert main(['train', '--data', str(two), '--out', str(tmp_path / 'm')]) == 2
+    assert 'at least 3' in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(['train', '--data', str(two), '--out', str(tmp_path / 'm'), '--basis', 'k99'])
+    assert main(['bench', '--models', str(tmp_path), '--frames', '100']) == 2
+    assert 'hand_predictor.pt' in capsys.readouterr().err

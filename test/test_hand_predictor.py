@@ -120,3 +120,29 @@ def test_baselines():
     predicted = constant_velocity(hand, expected_length=10)
     assert predicted[3:] == pytest.approx(np.tile(hand[-1], (7, 1)), abs=1e-12)
     assert predicted[0] == pytest.approx(hand[0])
+
+
+@pytest.mark.parametrize('meta, weights, message', [
+    ('[1, 2]', None, 'not a version 1'),
+    (None, 'tensor', 'not a state_dict'),
+    ('{"format": "handshake_hand_predictor", "version": 1, "config": {"size": 3}}', None,
+     'config must be'),
+    (None, 'junk', 'cannot read weights'),
+])
+def test_corrupt_model_files_are_clear_errors(tmp_path, meta, weights, message):
+    save_predictor(random_model(4), tmp_path / 'p.pt')
+    if meta is not None:
+        (tmp_path / 'p.json').write_text(meta)
+    if weights == 'tensor':
+        torch.save(torch.zeros(3), tmp_path / 'p.pt')
+    elif weights == 'junk':
+        (tmp_path / 'p.pt').write_bytes(b'PK\x03\x04 definitely not a zip')
+    with pytest.raises(ValueError, match=message):
+        load_predictor(tmp_path / 'p.pt')
+
+
+def test_settings_must_be_finite():
+    with pytest.raises(ValueError, match='finite'):
+        TrainingSettings(input_noise=float('nan'))
+    with pytest.raises(ValueError, match='epochs'):
+        TrainingSettings(epochs=0)

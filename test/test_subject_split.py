@@ -26,5 +26,5 @@ def test_tiny_and_bad_inputs():
     assert set(np.asarray([5, 5, 7])[test]) in ({5}, {7})
     with pytest.raises(ValueError, match='at least 2 performers'):
         split_by_performer([1, 1, 1])
-    with pytest.raises(ValueError, match='test fraction'):
+    with pytest.raises(ValueError, match='split fraction'):
         split_by_performer([1, 2], 1.0)

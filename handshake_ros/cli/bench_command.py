@@ -44,6 +44,8 @@ def run(args):
     torch.set_num_threads(1)
     folder = Path(args.models) if args.models else default_model_dir()
     path = folder / PREDICTOR_FILE
+    if args.models and not path.is_file():
+        raise FileNotFoundError(f'--models {folder}: no {PREDICTOR_FILE} there')
     model = load_predictor(path) if path.is_file() else HandPredictor().eval()
     stages = benchmark_predictor(model, frames=args.frames)
     stages.update(benchmark_promp(repeats=args.frames))

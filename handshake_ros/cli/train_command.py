@@ -45,12 +45,14 @@ def add_parser(sub):
     parser.add_argument('--input-noise', type=float, default=defaults.input_noise, metavar='M',
                         help='std of the noise added to training inputs (default: %(default)s m)')
     parser.add_argument('--basis', default='auto',
-                        help='ProMP basis preset (%s), or "auto": the one under which a ProMP '
-                             'fitted on the training performers best explains the test '
-                             "performers' reaches (default: %%(default)s)"
-                             % ', '.join(BASIS_PRESETS))
-    parser.add_argument('--promp-people', choices=sorted(PEOPLE), default='both',
-                        help='whose reaches are ProMP demonstrations (default: %(default)s)')
+                        choices=['auto', *BASIS_PRESETS],
+                        help='ProMP basis preset, or "auto": the one under which a ProMP '
+                             'fitted on the training performers best explains the validation '
+                             "performers' reaches (default: %(default)s)")
+    parser.add_argument('--promp-people', choices=sorted(PEOPLE), default='responder',
+                        help='whose reaches, each from its own onset, are ProMP '
+                             'demonstrations; the robot plays the responder '
+                             '(default: %(default)s)')
     parser.add_argument('--quiet', action='store_true', help='no progress bar')
     parser.set_defaults(run=run)
 
@@ -67,6 +69,10 @@ def run(args):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     episodes = data.episodes
+    performers = len(set(data.performers.tolist()))
+    if performers < 3:
+        raise ValueError(f'{args.data}: {performers} performers; training needs at least 3 '
+                         f'(train, validation and test are split by performer)')
     train_idx, test_idx = split_by_performer(data.performers, args.test_fraction, args.seed)
     fit_rel, val_rel = split_by_performer(data.performers[train_idx], args.validation_fraction,
                                           args.seed + 1)
@@ -78,11 +84,11 @@ def run(args):
     save_predictor(result.model, out / PREDICTOR_FILE)
     errors = evaluate(result.model, train, test)
 
-    train_demos = arm_demos([episodes[i] for i in train_idx], args.promp_people)
-    test_demos = arm_demos([episodes[i] for i in test_idx], args.promp_people)
-    demos = train_demos + test_demos
-    promp, basis_name, rmse, candidates = compare_bases(train_demos, test_demos, args.basis,
-                                                        ANGLE_NAMES)
+    fit_demos = arm_demos([episodes[i] for i in fit_idx], args.promp_people)
+    validation_demos = arm_demos([episodes[i] for i in val_idx], args.promp_people)
+    demos = arm_demos(episodes, args.promp_people)
+    promp, basis_name, rmse, candidates = compare_bases(fit_demos, validation_demos, demos,
+                                                        args.basis, ANGLE_NAMES)
     promp.save(out / PROMP_FILE)
     plot_losses(out / 'loss.png', result)
     plot_promp(out / 'promp.png', promp, demos)
@@ -105,16 +111,16 @@ def run(args):
                 'test': result.test_loss[result.best_epoch - 1]},
             'settings': asdict(settings), 'architecture': asdict(result.model.config)},
         'baselines': {'last_observed': errors['last_observed'],
-                      'constant_velocity': errors['constant_velocity'],
-                      'expected_length_frames': errors['expected_length_frames']},
+                      'constant_velocity': errors['constant_velocity']},
+        'baseline_settings': {'expected_length_frames': errors['expected_length_frames']},
         'promp': {'file': PROMP_FILE, 'demos': len(demos), 'people': args.promp_people,
                   'basis': {'name': basis_name, **asdict(promp.basis)},
                   'reconstruction_rmse_rad': dict(zip(ANGLE_NAMES,
                                                       [round(float(v), 5) for v in rmse])),
                   'basis_candidates': candidates,
-                  'basis_rule': 'preset with the highest log-likelihood of the test '
+                  'basis_rule': 'preset with the highest log-likelihood of the validation '
                                 'performers trajectories under a ProMP fitted on the '
-                                'training performers'},
+                                'training performers; then fitted on all demos'},
     }
     (out / 'training_report.json').write_text(json.dumps(report, indent=1) + '\n')
     e, b = errors['predictor'], errors

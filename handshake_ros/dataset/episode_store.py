@@ -6,6 +6,7 @@ Episodes have different lengths, so frames of all episodes are concatenated and
 from dataclasses import dataclass
 import json
 from pathlib import Path
+import zipfile
 
 import numpy as np
 
@@ -66,7 +67,7 @@ def load_episodes(path):
     path = Path(path)
     try:
         data = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as error:
+    except (OSError, ValueError, zipfile.BadZipFile) as error:
         raise EpisodeFileError(f'{path}: not a readable npz file ({error})') from error
     with data:
         def field(key):

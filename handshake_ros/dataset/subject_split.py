@@ -8,7 +8,7 @@ def split_by_performer(performers, test_fraction=0.2, seed=0):
     """Indices (train, test) of episodes; a seeded shuffle of the distinct performers."""
     performers = np.asarray(performers)
     if not 0.0 < test_fraction < 1.0:
-        raise ValueError(f'test fraction must be in (0, 1), got {test_fraction}')
+        raise ValueError(f'a split fraction must be in (0, 1), got {test_fraction}')
     unique = np.unique(performers)
     if len(unique) < 2:
         raise ValueError(f'a by-performer split needs at least 2 performers, got {len(unique)}')

@@ -29,8 +29,17 @@ def person_arm_angles(joints):
     return angles
 
 
-def arm_demos(episodes, people='both'):
-    """Angle trajectories of the chosen people ('both', 'initiator' or 'responder')."""
+def own_reach(episode, person):
+    """A person's joints (T, 15, 3) from its own motion onset to contact: the episode
+    starts at the initiator's onset, so the responder's first frames are still idle."""
+    start = episode.person_onset_frames[person] - episode.onset_frame
+    joints = episode.joints[:, person]
+    return joints[min(max(start, 0), len(joints) - 2):]
+
+
+def arm_demos(episodes, people='responder'):
+    """Angle trajectories of the chosen people ('responder', 'initiator' or 'both'),
+    each from its own onset to contact."""
     if people not in PEOPLE:
         raise ValueError(f'people must be one of {", ".join(PEOPLE)}, got {people!r}')
-    return [person_arm_angles(e.joints[:, p]) for e in episodes for p in PEOPLE[people]]
+    return [person_arm_angles(own_reach(e, p)) for e in episodes for p in PEOPLE[people]]

@@ -31,11 +31,11 @@ def held_out_log_likelihood(promp, demos, steps=STEPS):
     return float(np.mean(-0.5 * (mahalanobis + logdet + len(mean) * np.log(2 * np.pi))))
 
 
-def compare_bases(train_demos, held_out_demos, choice='auto', dof_names=None):
-    """(ProMP on all demos with the chosen basis, its name, its per-DoF reconstruction
+def compare_bases(train_demos, held_out_demos, all_demos, choice='auto', dof_names=None):
+    """(ProMP on `all_demos` with the chosen basis, its name, its per-DoF reconstruction
     RMSE, and per candidate: mean RMSE and held-out log-likelihood)."""
     names = list(BASIS_PRESETS) if choice == 'auto' else [choice]
-    everything = list(train_demos) + list(held_out_demos)
+    everything = list(all_demos)
     candidates = {}
     for name in names:
         basis = basis_from_name(name)

@@ -14,7 +14,6 @@ is several times the arithmetic.
 from dataclasses import asdict, dataclass
 import json
 from pathlib import Path
-import pickle  # only for its error type: loading uses torch's weights-only unpickler
 
 import numpy as np
 import torch
@@ -101,12 +100,24 @@ def load_predictor(path):
     meta_path = path.with_suffix('.json')
     try:
         meta = json.loads(meta_path.read_text())
-        state = torch.load(path, map_location='cpu', weights_only=True)
-    except (OSError, ValueError, RuntimeError, pickle.UnpicklingError) as error:
-        raise ValueError(f'hand predictor {path}: {error}') from error
-    if meta.get('format') != MODEL_FORMAT or meta.get('version') != MODEL_VERSION:
+    except (OSError, ValueError) as error:
+        raise ValueError(f'hand predictor {meta_path}: {error}') from error
+    if (not isinstance(meta, dict) or meta.get('format') != MODEL_FORMAT
+            or meta.get('version') != MODEL_VERSION):
         raise ValueError(f'{meta_path}: not a version {MODEL_VERSION} {MODEL_FORMAT} file')
-    model = HandPredictor(PredictorConfig(**meta['config']))
+    config = meta.get('config')
+    fields = set(PredictorConfig.__dataclass_fields__)
+    if not isinstance(config, dict) or not set(config) <= fields:
+        raise ValueError(f'{meta_path}: config must be an object with keys among '
+                         f'{sorted(fields)}, got {config!r}')
+    model = HandPredictor(PredictorConfig(**config))
+    try:
+        state = torch.load(path, map_location='cpu', weights_only=True)
+    except Exception as error:  # torch raises many types for a corrupt or hostile file
+        raise ValueError(f'hand predictor {path}: cannot read weights ({error})') from error
+    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor)
+                                              for v in state.values()):
+        raise ValueError(f'hand predictor {path}: not a state_dict of tensors')
     try:
         model.load_state_dict(state)
     except RuntimeError as error:

@@ -2,6 +2,7 @@
 sequence's own final hand as label, Adam, batch 32, 200 epochs, seeded."""
 import copy
 from dataclasses import dataclass
+import math
 import statistics
 import time
 
@@ -32,6 +33,9 @@ class TrainingSettings:
         if self.epochs < 1 or self.batch_size < 1 or not self.learning_rate > 0:
             raise ValueError(f'epochs and batch size must be >= 1 and the learning rate > 0, '
                              f'got {self}')
+        numbers = (self.learning_rate, self.input_noise, self.weight_decay, self.dropout)
+        if not all(math.isfinite(v) for v in numbers):
+            raise ValueError(f'training settings must be finite numbers, got {self}')
         if self.input_noise < 0 or self.weight_decay < 0 or not 0 <= self.dropout < 1:
             raise ValueError(f'input noise and weight decay must be >= 0 and dropout in '
                              f'[0, 1), got {self}')
@@ -104,6 +108,8 @@ def train_predictor(train, validation, test, settings=TrainingSettings(), quiet=
             best_epoch = len(validation_curve)
         bar.set_postfix(train=f'{train_curve[-1]:.2e}', val=f'{validation_curve[-1]:.2e}',
                         test=f'{test_curve[-1]:.2e}')
+    if best_state is None:
+        raise ValueError('training diverged: the validation loss was never finite')
     model.load_state_dict(best_state)
     return TrainingResult(model=model.eval(), train_loss=train_curve,
                           validation_loss=validation_curve, test_loss=test_curve,

@@ -33,11 +33,12 @@ def plot_promp(path, promp, demos, steps=100):
     fig, axes = plt.subplots(1, promp.dof, figsize=(3.2 * promp.dof, 3.2), squeeze=False)
     for d, ax in enumerate(axes[0]):
         for demo in demos:
-            ax.plot(phase, resample(demo, steps)[:, d], color='0.7', lw=0.5)
+            ax.plot(phase, resample(demo, steps)[:, d], color='0.75', lw=0.4, zorder=1)
         sd = np.sqrt(cov[:, d, d])
-        ax.fill_between(phase, mean[:, d] - 2 * sd, mean[:, d] + 2 * sd, alpha=0.3,
-                        label='mean $\\pm$ 2$\\sigma$')
-        ax.plot(phase, mean[:, d], color='C0')
+        ax.plot(phase, mean[:, d] - 2 * sd, color='C0', ls='--', lw=1, zorder=3)
+        ax.plot(phase, mean[:, d] + 2 * sd, color='C0', ls='--', lw=1, zorder=3,
+                label='mean $\\pm$ 2$\\sigma$')
+        ax.plot(phase, mean[:, d], color='C0', lw=2, zorder=4, label='mean')
         ax.set_title(promp.dof_names[d])
         ax.set_xlabel('phase')
     axes[0][0].set_ylabel('angle (rad)')

@@ -1,0 +1,365 @@
+"""Headless pybullet stand-in for a position-controlled humanoid arm.
+
+Tests and the no-ROS demo need a robot that behaves like the real one where the
+controller can tell: it holds the last accepted joint command, moves towards it
+no faster than the arm's velocity limits and refuses commands a driver would
+refuse. It is an idealised servo, not a torque model:
+
+- Every motor (the spec's arm joints and all other revolute/prismatic joints of
+  the URDF) runs pybullet POSITION_CONTROL with a large force (MOTOR_FORCE), so
+  the arm tracks its target under gravity whatever efforts the URDF declares.
+  Torque limits of the real robot are deliberately not modelled.
+- Joints not in the spec are held at 0, or at their nearest limit when 0 lies
+  outside it, so the robot does not collapse under gravity. Spherical/planar
+  joints (rare in arm URDFs) are left to pybullet's defaults.
+- The arm joints' speed is limited by pybullet's motor maxVelocity and verified
+  after every physics step; a joint measured faster than
+  max_velocity * (1 + SPEED_TOLERANCE) is put back onto its speed limit and a
+  warning is logged (pybullet's clamp alone overshoots by ~0.1 %).
+- Self-collision is off (pybullet's URDF default), as on a driver that only
+  follows joint commands.
+
+Core module: imports neither rclpy nor any ROS message package.
+"""
+from dataclasses import dataclass
+import logging
+import math
+import os
+
+import numpy as np
+import pybullet as p
+
+_LOG = logging.getLogger(__name__)
+
+LIMIT_TOLERANCE = 1e-9
+"""Commanded positions may exceed the limits by this much (rad); they are clipped."""
+
+SPEED_TOLERANCE = 1e-2
+"""Relative speed overshoot accepted before the per-step guard intervenes."""
+
+MOTOR_FORCE = 1000.0
+"""Motor force/torque bound (N, N*m): an idealised servo, see the module docstring."""
+
+POSITION_GAIN = 1.0
+VELOCITY_GAIN = 1.0
+
+
+@dataclass(frozen=True, eq=False)
+class ArmSpec:
+    """The controlled arm of a URDF: joints in command order with their limits.
+
+    Arrays are converted to read-only float64 so a spec cannot change under a
+    running robot. Equality is identity (numpy arrays have no scalar ==).
+    """
+
+    urdf: str
+    joint_names: tuple
+    lower: np.ndarray
+    upper: np.ndarray
+    max_velocity: np.ndarray
+    end_effector_link: str
+    rest: np.ndarray
+    base_position: tuple = (0.0, 0.0, 0.0)
+    base_yaw: float = 0.0
+
+    def __post_init__(self):
+        names = tuple(self.joint_names)
+        if not names or not all(isinstance(name, str) and name for name in names):
+            raise ValueError(f'joint_names must be non-empty strings, got {names!r}')
+        if len(set(names)) != len(names):
+            raise ValueError(f'joint_names contain duplicates: {names!r}')
+        object.__setattr__(self, 'urdf', os.fspath(self.urdf))
+        object.__setattr__(self, 'joint_names', names)
+        for field in ('lower', 'upper', 'max_velocity', 'rest'):
+            value = np.array(getattr(self, field), dtype=float)
+            if value.shape != (len(names),):
+                raise ValueError(
+                    f'{field} must have shape ({len(names)},), got {value.shape}')
+            if not np.all(np.isfinite(value)):
+                raise ValueError(f'{field} must be finite, got {value}')
+            value.setflags(write=False)
+            object.__setattr__(self, field, value)
+        if np.any(self.lower > self.upper):
+            raise ValueError(f'lower > upper for joints {self._names(self.lower > self.upper)}')
+        if np.any(self.max_velocity <= 0.0):
+            raise ValueError(
+                f'max_velocity must be > 0 for joints {self._names(self.max_velocity <= 0.0)}')
+        base = tuple(float(v) for v in self.base_position)
+        if len(base) != 3 or not all(math.isfinite(v) for v in base):
+            raise ValueError(f'base_position must be 3 finite numbers, got {self.base_position!r}')
+        object.__setattr__(self, 'base_position', base)
+        object.__setattr__(self, 'base_yaw', float(self.base_yaw))
+
+    def _names(self, mask):
+        return [name for name, bad in zip(self.joint_names, mask) if bad]
+
+
+class CommandRejected(ValueError):
+    """A joint command the robot refused; the previous target stays in force."""
+
+
+class FakeRobot:
+    """A headless pybullet arm that follows joint commands within its velocity limits."""
+
+    def __init__(self, spec, physics_rate=240.0, gravity=True):
+        if not (math.isfinite(physics_rate) and physics_rate > 0.0):
+            raise ValueError(f'physics_rate must be > 0, got {physics_rate!r}')
+        if not os.path.isfile(spec.urdf):
+            raise FileNotFoundError(f'URDF not found: {spec.urdf}')
+        self.spec = spec
+        self._rate = float(physics_rate)
+        self._dt = 1.0 / self._rate
+        self._steps = 0
+        self._max_speed_ratio = 0.0
+        self._client = p.connect(p.DIRECT)
+        try:
+            self._load(gravity)
+        except BaseException:
+            self.close()
+            raise
+
+    # -- setup ---------------------------------------------------------------
+
+    def _call(self, fn, *args, **kwargs):
+        return fn(*args, physicsClientId=self._client, **kwargs)
+
+    def _load(self, gravity):
+        spec = self.spec
+        self._call(p.setTimeStep, self._dt)
+        self._call(p.setGravity, 0.0, 0.0, -9.81 if gravity else 0.0)
+        orientation = p.getQuaternionFromEuler((0.0, 0.0, spec.base_yaw))
+        self._body = self._call(
+            p.loadURDF, spec.urdf, basePosition=spec.base_position,
+            baseOrientation=orientation, useFixedBase=True)
+
+        joints = {}
+        links = {self._call(p.getBodyInfo, self._body)[0].decode(): -1}
+        for index in range(self._call(p.getNumJoints, self._body)):
+            info = self._call(p.getJointInfo, self._body, index)
+            joints[info[1].decode()] = (index, info[2], info[8], info[9])
+            links[info[12].decode()] = index
+        revolute = [name for name, j in joints.items() if j[1] == p.JOINT_REVOLUTE]
+        for name in spec.joint_names:
+            if name not in joints:
+                raise ValueError(
+                    f'joint {name!r} not found in {spec.urdf}; '
+                    f'revolute joints there: {revolute}')
+            if joints[name][1] != p.JOINT_REVOLUTE:
+                raise ValueError(
+                    f'joint {name!r} in {spec.urdf} is not revolute; '
+                    f'revolute joints there: {revolute}')
+        if spec.end_effector_link not in links:
+            raise ValueError(
+                f'end-effector link {spec.end_effector_link!r} not found in {spec.urdf}; '
+                f'links there: {list(links)}')
+        outside = (spec.rest < spec.lower - LIMIT_TOLERANCE) | (
+            spec.rest > spec.upper + LIMIT_TOLERANCE)
+        if np.any(outside):
+            raise ValueError(
+                f'rest posture outside the limits for joints {spec._names(outside)}: '
+                f'rest {spec.rest}, lower {spec.lower}, upper {spec.upper}')
+        for name, lo, hi in zip(spec.joint_names, spec.lower, spec.upper):
+            _, _, urdf_lo, urdf_hi = joints[name]
+            if urdf_lo <= urdf_hi and (lo < urdf_lo - 1e-6 or hi > urdf_hi + 1e-6):
+                _LOG.warning(
+                    'spec limits [%g, %g] of %s exceed the URDF limits [%g, %g]; '
+                    'pybullet stops the joint at the URDF limits', lo, hi, name,
+                    urdf_lo, urdf_hi)
+
+        self._ee_link = links[spec.end_effector_link]
+        self._indices = [joints[name][0] for name in spec.joint_names]
+        self._column = {name: i for i, name in enumerate(spec.joint_names)}
+        self._target = np.clip(spec.rest, spec.lower, spec.upper)
+
+        arm = set(spec.joint_names)
+        for name, (index, kind, lo, hi) in joints.items():
+            if name in arm or kind not in (p.JOINT_REVOLUTE, p.JOINT_PRISMATIC):
+                continue
+            hold = float(np.clip(0.0, lo, hi)) if lo <= hi else 0.0
+            self._call(p.resetJointState, self._body, index, hold, 0.0)
+            self._call(
+                p.setJointMotorControl2, self._body, index, p.POSITION_CONTROL,
+                targetPosition=hold, force=MOTOR_FORCE, positionGain=POSITION_GAIN,
+                velocityGain=VELOCITY_GAIN)
+        for index, q in zip(self._indices, self._target):
+            self._call(p.resetJointState, self._body, index, float(q), 0.0)
+        self._apply_target()
+        self._last_q = self.joint_state()[0]
+
+    def _apply_target(self):
+        # setJointMotorControlArray has no maxVelocity argument, so per joint.
+        for index, q, vmax in zip(self._indices, self._target, self.spec.max_velocity):
+            self._call(
+                p.setJointMotorControl2, self._body, index, p.POSITION_CONTROL,
+                targetPosition=float(q), force=MOTOR_FORCE, positionGain=POSITION_GAIN,
+                velocityGain=VELOCITY_GAIN, maxVelocity=float(vmax))
+
+    def _require_open(self):
+        if self._client is None:
+            raise RuntimeError('FakeRobot is closed')
+
+    # -- interface -----------------------------------------------------------
+
+    @property
+    def time(self):
+        """Simulated seconds since construction (whole physics steps)."""
+        return self._steps / self._rate
+
+    @property
+    def max_speed_ratio(self):
+        """Largest |dq/dt| / max_velocity pybullet produced on any arm joint so far.
+
+        Measured before the guard; above 1 + SPEED_TOLERANCE means the guard had
+        to put a joint back on its limit (and logged it).
+        """
+        return self._max_speed_ratio
+
+    @property
+    def target(self):
+        """The joint target in force (spec.joint_names order), a copy."""
+        return self._target.copy()
+
+    def command(self, names, positions):
+        """Accept a joint target for some or all arm joints, or refuse it whole.
+
+        Refused commands raise CommandRejected, are logged, and leave the
+        previous target in force - a half-applied command would be worse.
+        """
+        self._require_open()
+        if not isinstance(names, str):
+            names = list(names)
+        reason, values = self._check(names, positions)
+        if reason is not None:
+            _LOG.warning('command rejected: %s', reason)
+            raise CommandRejected(reason)
+        target = self._target.copy()
+        for name, q in zip(names, values):
+            i = self._column[name]
+            target[i] = min(max(q, self.spec.lower[i]), self.spec.upper[i])
+        self._target = target
+        self._apply_target()
+
+    def _check(self, names, positions):
+        """Return (why the command must be refused or None, positions as floats)."""
+        if isinstance(names, str):
+            return f'names must be a sequence of joint names, got the string {names!r}', None
+        if not all(isinstance(name, str) for name in names):
+            return f'joint names must be strings, got {names!r}', None
+        try:
+            if not isinstance(positions, np.ndarray):
+                positions = list(positions)  # also takes generators; a scalar fails here
+            values = np.asarray(positions, dtype=float)
+        except (TypeError, ValueError):
+            return f'positions are not numbers: {positions!r}', None
+        if values.ndim != 1 or len(values) != len(names):
+            return f'{len(names)} names but positions of shape {values.shape}', None
+        if not names:
+            return 'empty command', None
+        unknown = [name for name in names if name not in self._column]
+        if unknown:
+            return f'unknown joints {unknown}; arm joints are {list(self.spec.joint_names)}', None
+        duplicates = sorted({name for name in names if names.count(name) > 1})
+        if duplicates:
+            return f'duplicate joint names {duplicates}', None
+        bad = [name for name, q in zip(names, values) if not math.isfinite(q)]
+        if bad:
+            return f'non-finite positions for {bad}: {values.tolist()}', None
+        outside = []
+        for name, q in zip(names, values):
+            i = self._column[name]
+            lo, hi = self.spec.lower[i], self.spec.upper[i]
+            if q < lo - LIMIT_TOLERANCE or q > hi + LIMIT_TOLERANCE:
+                outside.append(f'{name}={q:.6g} not in [{lo:.6g}, {hi:.6g}]')
+        if outside:
+            return 'positions outside the limits: ' + ', '.join(outside), None
+        return None, values
+
+    def step(self, duration):
+        """Advance the physics by duration seconds, rounded to whole physics steps."""
+        self._require_open()
+        if not (math.isfinite(duration) and duration >= 0.0):
+            raise ValueError(f'duration must be finite and >= 0, got {duration!r}')
+        for _ in range(int(round(duration * self._rate))):
+            self._call(p.stepSimulation)
+            self._steps += 1
+            self._verify_speed()
+
+    def _verify_speed(self):
+        """Check the last step against max_velocity; put offenders back on the limit."""
+        q, _ = self.joint_state()
+        vmax = self.spec.max_velocity
+        speed = np.abs(q - self._last_q) * self._rate
+        ratio = speed / vmax
+        self._max_speed_ratio = max(self._max_speed_ratio, float(ratio.max()))
+        fast = ratio > 1.0 + SPEED_TOLERANCE
+        if np.any(fast):
+            _LOG.warning(
+                'joints %s moved at %s rad/s, above max_velocity %s; limiting',
+                self.spec._names(fast), speed[fast], vmax[fast])
+            for i in np.flatnonzero(fast):
+                direction = math.copysign(1.0, q[i] - self._last_q[i])
+                q[i] = self._last_q[i] + direction * vmax[i] * self._dt
+                self._call(
+                    p.resetJointState, self._body, self._indices[i], float(q[i]),
+                    direction * float(vmax[i]))
+        self._last_q = q
+
+    def joint_state(self):
+        """Arm joint positions and velocities in spec.joint_names order."""
+        self._require_open()
+        states = self._call(p.getJointStates, self._body, self._indices)
+        positions = np.array([s[0] for s in states], dtype=float)
+        velocities = np.array([s[1] for s in states], dtype=float)
+        return positions, velocities
+
+    def end_effector_pose(self):
+        """World position (3,) and quaternion xyzw (4,) of the end-effector link frame."""
+        self._require_open()
+        if self._ee_link == -1:
+            position, orientation = self._call(p.getBasePositionAndOrientation, self._body)
+        else:
+            state = self._call(
+                p.getLinkState, self._body, self._ee_link, computeForwardKinematics=True)
+            position, orientation = state[4], state[5]
+        return np.array(position, dtype=float), np.array(orientation, dtype=float)
+
+    def render(self, path, width=320, height=240, target=None, distance=1.5, yaw=50,
+               pitch=-20):
+        """Write a PNG snapshot with the software renderer (works without a display).
+
+        The camera orbits `target` (default: midway between the robot base and
+        the end effector) at `distance`, with yaw/pitch in degrees.
+        """
+        from PIL import Image  # only rendering needs pillow
+
+        self._require_open()
+        width, height = int(width), int(height)
+        if width <= 0 or height <= 0:
+            raise ValueError(f'image size must be positive, got {width}x{height}')
+        if target is None:
+            target = 0.5 * (np.asarray(self.spec.base_position) + self.end_effector_pose()[0])
+        view = p.computeViewMatrixFromYawPitchRoll(
+            cameraTargetPosition=[float(v) for v in target], distance=float(distance),
+            yaw=float(yaw), pitch=float(pitch), roll=0.0, upAxisIndex=2)
+        projection = p.computeProjectionMatrixFOV(
+            fov=60.0, aspect=width / height, nearVal=0.01, farVal=100.0)
+        image = self._call(
+            p.getCameraImage, width, height, viewMatrix=view, projectionMatrix=projection,
+            renderer=p.ER_TINY_RENDERER)
+        rgba = np.reshape(np.asarray(image[2], dtype=np.uint8), (height, width, 4))
+        Image.fromarray(rgba[:, :, :3]).save(os.fspath(path), format='PNG')
+
+    def close(self):
+        """Disconnect from the physics server; safe to call twice."""
+        if self._client is not None:
+            try:
+                p.disconnect(physicsClientId=self._client)
+            finally:
+                self._client = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False

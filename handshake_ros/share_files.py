@@ -1,23 +1,29 @@
-"""Where the shipped models live: the source tree's models/ (pip -e), the data_files of a
-plain pip install (<prefix>/share/handshake_ros/models) or the colcon/ament share."""
+"""Where the installed data live (models/, config/, urdf/): the source tree (pip -e), the
+data_files of a plain pip install (<prefix>/share/handshake_ros) or the colcon/ament share."""
 from pathlib import Path
 import sys
 
 PREDICTOR_FILE = 'hand_predictor.pt'
 PROMP_FILE = 'reach_promp.npz'
-_SOURCE_MODELS = Path(__file__).resolve().parents[1] / 'models'
-_PREFIX_MODELS = Path(sys.prefix) / 'share' / 'handshake_ros' / 'models'
+_SOURCE_ROOT = Path(__file__).resolve().parents[1]
+_PREFIX_ROOT = Path(sys.prefix) / 'share' / 'handshake_ros'
 
 
-def default_model_dir():
-    """The first of those folders that exists."""
-    for folder in (_SOURCE_MODELS, _PREFIX_MODELS):
-        if folder.is_dir():
-            return folder
+def share_path(folder):
+    """The installed `folder` (e.g. 'models'): the first of those roots that has it."""
+    # package.xml marks our own source tree (not some other site-packages/<folder>).
+    if (_SOURCE_ROOT / 'package.xml').is_file() and (_SOURCE_ROOT / folder).is_dir():
+        return _SOURCE_ROOT / folder
+    if (_PREFIX_ROOT / folder).is_dir():
+        return _PREFIX_ROOT / folder
     try:
         from ament_index_python.packages import get_package_share_directory
     except ImportError as error:
-        raise FileNotFoundError(f'no shipped models: neither {_SOURCE_MODELS} nor '
-                                f'{_PREFIX_MODELS} exists, and ament_index_python is not '
-                                f'installed') from error
-    return Path(get_package_share_directory('handshake_ros')) / 'models'
+        raise FileNotFoundError(f'no {folder}/: neither {_SOURCE_ROOT / folder} nor '
+                                f'{_PREFIX_ROOT / folder} exists, and ament_index_python is '
+                                f'not installed') from error
+    return Path(get_package_share_directory('handshake_ros')) / folder
+
+
+def default_model_dir():
+    return share_path('models')

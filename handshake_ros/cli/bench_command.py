@@ -11,7 +11,7 @@ from handshake_ros.core.promp import ProMP
 from handshake_ros.core.promp_benchmark import benchmark_promp
 from handshake_ros.learning.hand_predictor import HandPredictor, load_predictor
 from handshake_ros.learning.predictor_benchmark import benchmark_predictor
-from handshake_ros.model_files import default_model_dir, PREDICTOR_FILE, PROMP_FILE
+from handshake_ros.share_files import default_model_dir, PREDICTOR_FILE, PROMP_FILE
 
 
 def add_parser(sub):

@@ -13,7 +13,7 @@ from handshake_ros.learning.partner_sequences import partner_sequences
 from handshake_ros.learning.predictor_training import (evaluate, train_predictor,
                                                        TrainingSettings)
 from handshake_ros.learning.training_plots import plot_losses, plot_promp
-from handshake_ros.model_files import PREDICTOR_FILE, PROMP_FILE
+from handshake_ros.share_files import PREDICTOR_FILE, PROMP_FILE
 
 
 def add_parser(sub):

@@ -14,7 +14,8 @@ import pinocchio as pin
 class ArmKinematics:
     """The arm chain from `base_frame` to `end_effector_frame` of a URDF."""
 
-    def __init__(self, urdf, joint_names, base_frame, end_effector_frame):
+    def __init__(self, urdf, joint_names, base_frame, end_effector_frame, locked=None):
+        """`locked`: positions of other joints (name -> rad); the rest stay at zero."""
         urdf = Path(urdf)
         if not urdf.is_file():
             raise FileNotFoundError(f'URDF {urdf} does not exist')
@@ -31,11 +32,17 @@ class ArmKinematics:
             if full.joints[full.getJointId(name)].nq != 1:
                 raise ValueError(f'URDF {urdf}: joint {name!r} is not a 1-DoF joint')
         for frame in (base_frame, end_effector_frame):
-            if not full.existFrame(frame):
+            if not isinstance(frame, str) or not full.existFrame(frame):
                 raise ValueError(f'URDF {urdf}: no link or frame {frame!r}')
         arm_ids = {full.getJointId(n) for n in self.joint_names}
-        locked = [i for i in range(1, full.njoints) if i not in arm_ids]
-        self.model = pin.buildReducedModel(full, locked, pin.neutral(full))
+        reference = pin.neutral(full)
+        for name, value in (locked or {}).items():
+            if not full.existJointName(name) or full.getJointId(name) in arm_ids:
+                raise ValueError(f'URDF {urdf}: cannot hold joint {name!r} (unknown or an arm '
+                                 f'joint)')
+            reference[full.joints[full.getJointId(name)].idx_q] = value
+        others = [i for i in range(1, full.njoints) if i not in arm_ids]
+        self.model = pin.buildReducedModel(full, others, reference)
         self.data = self.model.createData()
         # Column k of the reduced model's q is joint_names[order[k]]: map both ways.
         model_index = [self.model.joints[self.model.getJointId(n)].idx_q

@@ -1,0 +1,27 @@
+# Elenoide (TU Darmstadt pneumatic android). urdf/elenoide.urdf is an APPROXIMATION
+# with human proportions; replace it with the real robot's description.
+robot:
+  name: elenoide
+  urdf: urdf/elenoide.urdf
+  base_frame: base_link            # pelvis, 0.90 m above the floor
+  end_effector_frame: R_palm
+  arm:
+    shoulder_pitch: {joint: R_shoulder_pitch, sign: 1, offset: 0.0}
+    shoulder_roll: {joint: R_shoulder_roll, sign: 1, offset: 0.0}
+    elbow_yaw: {joint: R_shoulder_yaw, sign: 1, offset: 0.0}
+    elbow_roll: {joint: R_elbow_flexion, sign: 1, offset: 0.0}
+  held_joints: {R_forearm_twist: 0.0, R_wrist_flexion: 0.0, R_wrist_deviation: 0.0}
+  limits:                          # slower than the URDF: pneumatic valves, not backdrivable
+    R_shoulder_pitch: {max_velocity: 1.2}
+    R_shoulder_roll: {max_velocity: 1.2}
+    R_shoulder_yaw: {max_velocity: 1.2}
+    R_elbow_flexion: {max_velocity: 1.5}
+  rest: {R_shoulder_pitch: 1.45, R_shoulder_roll: -0.1, R_shoulder_yaw: 1.5,
+         R_elbow_flexion: 0.25}
+  control_rate_hz: 30.0
+  placement: {base_xyz: [0.0, 0.0, 0.0]}
+  bridge:
+    mode: joint_trajectory
+    deadband_rad: 0.02             # valves do not react to smaller changes
+    resolution_rad: 0.01           # command quantisation
+    stale_after_s: 0.3

@@ -1,0 +1,24 @@
+# Pepper (SoftBank Robotics): right arm driven by the canonical human arm angles.
+# Pepper's arm chain is the canonical chain (pitch y, roll z, twist x, elbow z), so the
+# map is the identity; RElbowYaw's fixed 9-degree bend is left to task-space IK.
+robot:
+  name: pepper
+  urdf: urdf/pepper.urdf
+  base_frame: base_link            # torso, 0.820 m above the floor
+  end_effector_frame: r_palm       # palm centre, 0.045 m beyond the wrist joint
+  arm:
+    shoulder_pitch: {joint: RShoulderPitch, sign: 1, offset: 0.0}
+    shoulder_roll: {joint: RShoulderRoll, sign: 1, offset: 0.0}
+    elbow_yaw: {joint: RElbowYaw, sign: 1, offset: 0.0}
+    elbow_roll: {joint: RElbowRoll, sign: 1, offset: 0.0}
+  held_joints: {RWristYaw: 0.0}
+  limits: {}                       # the URDF's (DESIGN.md section 9)
+  rest: {RShoulderPitch: 1.5, RShoulderRoll: -0.1, RElbowYaw: 1.2, RElbowRoll: 0.3}
+  control_rate_hz: 30.0
+  # Robot base frame in the human responder's body frame (origin SpineBase, x towards
+  # the partner): Pepper is small, so it stands 0.25 m closer than the human did.
+  placement: {base_xyz: [0.25, 0.0, -0.10]}
+  bridge:
+    mode: joint_angles             # naoqi_driver2 /joint_angles (JointAnglesWithSpeed)
+    speed_fraction: 0.3            # naoqi speed 0..1 of the joint's maximum
+    stale_after_s: 0.2

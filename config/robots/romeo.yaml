@@ -1,0 +1,22 @@
+# Romeo (Aldebaran), from the example-robot-data package: never seen in training, so
+# proof that a new humanoid needs a profile, not retraining. Its joint names differ from
+# the canonical ones: ShoulderYaw turns about z (canonical roll), ElbowRoll about the
+# upper-arm axis x (canonical twist) and ElbowYaw about z (canonical elbow).
+robot:
+  name: romeo
+  urdf: example-robot-data:romeo_description/urdf/romeo_small.urdf
+  base_frame: body
+  end_effector_frame: r_gripper
+  arm:
+    shoulder_pitch: {joint: RShoulderPitch, sign: 1, offset: 0.0}
+    shoulder_roll: {joint: RShoulderYaw, sign: 1, offset: 0.0}
+    elbow_yaw: {joint: RElbowRoll, sign: 1, offset: 0.0}
+    elbow_roll: {joint: RElbowYaw, sign: 1, offset: 0.0}
+  held_joints: {RWristRoll: 0.0, RWristYaw: 0.0, RWristPitch: 0.0}
+  limits: {}
+  rest: {RShoulderPitch: 1.4, RShoulderYaw: -0.1, RElbowRoll: 1.4, RElbowYaw: 0.3}
+  control_rate_hz: 30.0
+  placement: {base_xyz: [0.1, 0.0, 0.3]}
+  bridge:
+    mode: joint_trajectory
+    stale_after_s: 0.2

@@ -1,0 +1,195 @@
+"""The reaching controller: one `step` per skeleton frame, one safe joint command out.
+
+Per frame (paper Sec. III-D, DESIGN.md section 7):
+1. the partner's motion onset starts the reach; the phase then advances with time over
+   the expected duration of a reach;
+2. the target blends the LSTM's predicted final hand into the tracked hand;
+3. task-space conditioning: the IK solution (prior-weighted, Pinocchio) for the target
+   at the final phase;
+4. from the learnt prior - never from last frame's posterior, so nothing accumulates -
+   condition on the current joint state at the current phase and on the IK solution at
+   the final phase;
+5. the command is the conditioned mean over a short horizon, clamped to the profile's
+   joint limits and to what its velocity limits allow from the current state.
+Baselines share the interface: `method='promp_tracked'` ignores the prediction,
+`StraightLineController` interpolates in joint space to the IK of the tracked hand
+(Vinayavekhin et al. 2017).
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from handshake_ros.control.motion_onset import MotionOnsetDetector
+from handshake_ros.control.target_blending import (blend_target, DEFAULT_ALPHA_S,
+                                                   DEFAULT_TAU_S)
+from handshake_ros.robots.task_space_ik import TaskSpaceIk
+
+METHODS = ('promp_lstm', 'promp_tracked', 'straight_line')
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    expected_duration: float = 32 / 30.0   # s, median reach of the paper's data
+    alpha: float = DEFAULT_ALPHA_S
+    tau: float = DEFAULT_TAU_S
+    frame_period: float = 1 / 30.0         # s between skeleton frames
+    horizon: int = 5                       # future points in each command
+    state_variance: float = 1e-4           # rad^2, current joint state observation
+    target_variance: float = 1e-4          # m^2, Sigma_x of the IK
+    goal_variance_floor: float = 1e-5      # rad^2 added to the IK covariance
+    onset_distance: float = 0.03           # m
+
+    def __post_init__(self):
+        for name in ('expected_duration', 'tau', 'frame_period', 'state_variance',
+                     'target_variance', 'goal_variance_floor', 'onset_distance'):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f'controller setting {name} must be a finite number > 0, '
+                                 f'got {value}')
+        if self.horizon < 1:
+            raise ValueError(f'controller horizon must be >= 1, got {self.horizon}')
+
+
+@dataclass(frozen=True)
+class JointCommand:
+    names: tuple
+    positions: np.ndarray     # (n,) next target
+    times: np.ndarray         # (H,) absolute times of the horizon points
+    horizon: np.ndarray       # (H, n) positions; horizon[0] == positions
+    phase: float              # 0 before onset
+    target: np.ndarray        # (3,) blended target (NaN before onset)
+    reaching: bool
+
+
+def _clamped_horizon(plan, current, profile, period):
+    """Clamp a planned horizon (H, n) to the joint limits and velocity limits."""
+    step = profile.max_velocity * period
+    out = np.empty_like(plan)
+    previous = np.clip(current, profile.lower, profile.upper)
+    for k, point in enumerate(plan):
+        point = np.clip(point, previous - step, previous + step)
+        previous = out[k] = np.clip(point, profile.lower, profile.upper)
+    return out
+
+
+class _ControllerBase:
+    def __init__(self, profile, kinematics, settings):
+        self.profile = profile
+        self.settings = settings
+        self.ik = TaskSpaceIk(kinematics)
+        self.onset = MotionOnsetDetector(distance=settings.onset_distance)
+        self._last_command = None
+
+    def reset(self):
+        self.onset.reset()
+        self.ik.reset()
+        self._last_command = None
+
+    def _checked_state(self, joint_state):
+        state = np.asarray(joint_state, dtype=float)
+        if state.shape != (len(self.profile.joints),) or not np.isfinite(state).all():
+            raise ValueError(f'joint state must be {len(self.profile.joints)} finite values '
+                             f'for {self.profile.joints}, got {joint_state!r}')
+        return state
+
+    def _command(self, time, plan, state, phase, target, reaching):
+        s = self.settings
+        if not np.isfinite(plan).all():
+            plan = np.repeat(state[None], len(plan), axis=0)   # never let a NaN out
+        horizon = _clamped_horizon(plan, state, self.profile, s.frame_period)
+        command = JointCommand(
+            names=self.profile.joints, positions=horizon[0].copy(),
+            times=time + s.frame_period * np.arange(1, len(horizon) + 1), horizon=horizon,
+            phase=float(phase), target=target, reaching=reaching)
+        self._last_command = command
+        return command
+
+    def step(self, time, predicted_hand, tracked_hand, joint_state):
+        """One frame: hands in the robot base frame (m), joint state in profile order."""
+        state = self._checked_state(joint_state)
+        tracked = np.asarray(tracked_hand, dtype=float)
+        predicted = None if predicted_hand is None else np.asarray(predicted_hand, float)
+        usable = tracked.shape == (3,) and np.isfinite(tracked).all() and (
+            predicted is None or (predicted.shape == (3,) and np.isfinite(predicted).all()))
+        if not usable:
+            # A bad frame: keep the last plan, re-clamped from where the arm is now.
+            plan = (self._last_command.horizon if self._last_command is not None
+                    else np.repeat(state[None], self.settings.horizon, axis=0))
+            last = self._last_command
+            return self._command(time, plan, state, last.phase if last else 0.0,
+                                 np.full(3, np.nan), bool(last and last.reaching))
+        onset = self.onset.update(time, tracked)
+        if onset is None:
+            plan = np.repeat(state[None], self.settings.horizon, axis=0)
+            return self._command(time, plan, state, 0.0, np.full(3, np.nan), False)
+        elapsed = time - onset
+        return self._reach(time, elapsed, predicted, tracked, state)
+
+
+class ReachingController(_ControllerBase):
+    """ProMP reaching conditioned per frame (methods 'promp_lstm' and 'promp_tracked')."""
+
+    def __init__(self, profile, promp, kinematics, settings=ControllerSettings(),
+                 method='promp_lstm'):
+        super().__init__(profile, kinematics, settings)
+        if method not in ('promp_lstm', 'promp_tracked'):
+            raise ValueError(f'ReachingController method must be promp_lstm or promp_tracked, '
+                             f'got {method!r}')
+        if promp.dof != len(profile.joints):
+            raise ValueError(f'ProMP has {promp.dof} DoF, robot {profile.name} '
+                             f'{len(profile.joints)}')
+        self.method = method
+        #: The learnt prior in robot joints (exact affine map of the canonical ProMP).
+        self.prior = promp.affine(np.diag(profile.sign), profile.offset,
+                                  dof_names=profile.joints)
+        self._goal_mean, self._goal_cov = self.prior.marginal(1.0)
+
+    def _reach(self, time, elapsed, predicted, tracked, state):
+        s = self.settings
+        if self.method == 'promp_tracked':
+            predicted = None
+        target = blend_target(predicted, tracked, elapsed, s.alpha, s.tau)
+        solution = self.ik.solve(target, s.target_variance, self._goal_mean, self._goal_cov)
+        phase = min(elapsed / s.expected_duration, 1.0)
+        goal_cov = solution.covariance + s.goal_variance_floor * np.eye(len(state))
+        posterior = self.prior.condition_many([(phase, state, s.state_variance),
+                                               (1.0, solution.joints, goal_cov)])
+        phases = np.minimum(phase + s.frame_period / s.expected_duration
+                            * np.arange(1, s.horizon + 1), 1.0)
+        plan, _ = posterior.marginal(phases)
+        return self._command(time, plan, state, phase, target, True)
+
+
+class StraightLineController(_ControllerBase):
+    """Joint-space straight line from the posture at onset to the IK of the tracked hand."""
+
+    method = 'straight_line'
+
+    def __init__(self, profile, kinematics, settings=ControllerSettings()):
+        super().__init__(profile, kinematics, settings)
+        self._start = None
+
+    def reset(self):
+        super().reset()
+        self._start = None
+
+    def _reach(self, time, elapsed, predicted, tracked, state):
+        s = self.settings
+        if self._start is None:
+            self._start = state.copy()
+        solution = self.ik.solve(tracked, s.target_variance, self.profile.rest,
+                                 np.eye(len(state)) * 1.0)
+        phase = min(elapsed / s.expected_duration, 1.0)
+        phases = np.minimum(phase + s.frame_period / s.expected_duration
+                            * np.arange(1, s.horizon + 1), 1.0)
+        plan = self._start + phases[:, None] * (solution.joints - self._start)
+        return self._command(time, plan, state, phase, tracked, True)
+
+
+def make_controller(method, profile, promp, kinematics, settings=ControllerSettings()):
+    """A controller by method name (see METHODS)."""
+    if method == 'straight_line':
+        return StraightLineController(profile, kinematics, settings)
+    if method in METHODS:
+        return ReachingController(profile, promp, kinematics, settings, method)
+    raise ValueError(f'unknown method {method!r}; known: {", ".join(METHODS)}')

@@ -1,0 +1,114 @@
+import numpy as np
+import pytest
+
+from handshake_ros.control.motion_onset import MotionOnsetDetector
+from handshake_ros.control.reaching_controller import (ControllerSettings, make_controller,
+                                                       METHODS)
+from handshake_ros.control.target_blending import blend_target, tracked_weight
+from handshake_ros.core.min_jerk import min_jerk
+from handshake_ros.core.promp import ProMP
+from handshake_ros.robots.robot_profile import load_profile
+from handshake_ros.share_files import default_model_dir, PROMP_FILE
+
+
+@pytest.fixture(scope='module')
+def pepper():
+    profile = load_profile('pepper')
+    return profile, profile.kinematics(), ProMP.load(default_model_dir() / PROMP_FILE)
+
+
+def test_blending_weights():
+    assert tracked_weight(0.0) < 1e-6
+    assert tracked_weight(0.67) == pytest.approx(0.5)
+    assert tracked_weight(2 * 0.67) > 1 - 1e-6
+    assert tracked_weight(-1e6) == 0.0 and tracked_weight(1e6) == 1.0
+    predicted, tracked = np.zeros(3), np.ones(3)
+    assert blend_target(predicted, tracked, 0.67) == pytest.approx(np.full(3, 0.5))
+    assert blend_target(None, tracked, 0.0) == pytest.approx(tracked)
+
+
+def test_onset_is_found_soon_after_the_hand_starts_moving():
+    rng = np.random.default_rng(0)
+    detector = MotionOnsetDetector()
+    start, goal, onset_frame = np.zeros(3), np.array([0.4, 0.1, 0.3]), 15
+    found = None
+    for k in range(60):
+        s = min_jerk((k - onset_frame) / 33)
+        found = detector.update(k / 30, start + s * (goal - start) + rng.normal(0, 0.01, 3))
+        if k < onset_frame:
+            assert found is None   # noise alone never starts the reach
+    assert found is not None and 0 <= found - onset_frame / 30 <= 0.3
+
+
+def run_reach(method, profile, kinematics, promp, frames=50, seed=0, noise=0.005):
+    rng = np.random.default_rng(seed)
+    controller = make_controller(method, profile, promp, kinematics)
+    goal = kinematics.forward(profile.to_robot(promp.marginal(1.0)[0])) + [0.02, 0.0, 0.03]
+    start = goal + np.array([0.3, 0.1, -0.25])
+    state, commands = profile.rest.copy(), []
+    for k in range(frames):
+        hand = start + min_jerk((k - 5) / 32) * (goal - start) + rng.normal(0, noise, 3)
+        command = controller.step(k / 30, goal, hand, state)
+        commands.append(command)
+        state = command.positions   # a perfect robot
+    return goal, commands, controller
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_reaches_the_hand_within_limits(pepper, method):
+    profile, kinematics, promp = pepper
+    goal, commands, _ = run_reach(method, profile, kinematics, promp)
+    final = kinematics.forward(commands[-1].positions)
+    assert np.linalg.norm(final - goal) < 0.03
+    previous = profile.rest
+    for command in commands:
+        assert np.all(command.positions >= profile.lower - 1e-12)
+        assert np.all(command.positions <= profile.upper + 1e-12)
+        speed = np.abs(command.positions - previous) * 30
+        assert np.all(speed <= profile.max_velocity + 1e-9)
+        previous = command.positions
+    assert not commands[0].reaching and commands[-1].reaching
+
+
+def test_each_frame_starts_from_the_learnt_prior(pepper):
+    profile, kinematics, promp = pepper
+    _, _, controller = run_reach('promp_lstm', profile, kinematics, promp, frames=20)
+    prior_mean, prior_cov = controller.prior.mean_w.copy(), controller.prior.cov_w.copy()
+    state = profile.rest + 0.05
+    first = controller.step(1.0, np.array([0.2, -0.2, 0.0]), np.array([0.2, -0.2, 0.0]), state)
+    for _ in range(5):
+        again = controller.step(1.0, np.array([0.2, -0.2, 0.0]), np.array([0.2, -0.2, 0.0]),
+                                state)
+    assert np.array_equal(controller.prior.mean_w, prior_mean)
+    assert np.array_equal(controller.prior.cov_w, prior_cov)
+    # The same inputs give the same command: nothing accumulates across frames.
+    assert again.positions == pytest.approx(first.positions, abs=1e-6)
+
+
+def test_random_and_bad_inputs_never_produce_unsafe_commands(pepper):
+    profile, kinematics, promp = pepper
+    rng = np.random.default_rng(1)
+    for method in METHODS:
+        controller = make_controller(method, profile, promp, kinematics)
+        state = profile.rest.copy()
+        for k in range(120):
+            tracked = rng.normal(0, 0.5, 3)
+            predicted = rng.normal(0, 0.5, 3) if rng.random() < 0.8 else None
+            if rng.random() < 0.1:
+                tracked = np.array([np.nan, 0.0, np.inf])
+            command = controller.step(k / 30, predicted, tracked, state)
+            assert np.isfinite(command.horizon).all()
+            assert np.all(command.horizon >= profile.lower - 1e-12)
+            assert np.all(command.horizon <= profile.upper + 1e-12)
+            steps = np.diff(np.vstack([state, command.horizon]), axis=0)
+            assert np.all(np.abs(steps) <= profile.max_velocity / 30 + 1e-9)
+            state = command.positions
+    with pytest.raises(ValueError, match='joint state'):
+        controller.step(0.0, None, np.zeros(3), np.full(4, np.nan))
+
+
+def test_bad_settings_and_methods():
+    with pytest.raises(ValueError, match='expected_duration'):
+        ControllerSettings(expected_duration=0)
+    with pytest.raises(ValueError, match='unknown method'):
+        make_controller('teleport', None, None, None)

@@ -22,6 +22,7 @@ import numpy as np
 from handshake_ros.control.motion_onset import MotionOnsetDetector
 from handshake_ros.control.target_blending import (blend_target, DEFAULT_ALPHA_S,
                                                    DEFAULT_TAU_S)
+from handshake_ros.core.min_jerk import min_jerk
 from handshake_ros.robots.task_space_ik import TaskSpaceIk
 
 METHODS = ('promp_lstm', 'promp_tracked', 'straight_line')
@@ -35,9 +36,12 @@ class ControllerSettings:
     frame_period: float = 1 / 30.0         # s between skeleton frames
     horizon: int = 5                       # future points in each command
     state_variance: float = 1e-4           # rad^2, current joint state observation
-    target_variance: float = 1e-4          # m^2, Sigma_x of the IK
+    target_variance: float = 1e-6          # m^2, Sigma_x of the IK (1 mm)
     goal_variance_floor: float = 1e-5      # rad^2 added to the IK covariance
     onset_distance: float = 0.03           # m
+    #: Advance the phase at least as far as the partner's hand has come towards the
+    #: predicted final hand (through the inverse minimum-jerk profile); needs a prediction.
+    progress_phase: bool = True
 
     def __post_init__(self):
         for name in ('expected_duration', 'tau', 'frame_period', 'state_variance',
@@ -59,6 +63,21 @@ class JointCommand:
     phase: float              # 0 before onset
     target: np.ndarray        # (3,) blended target (NaN before onset)
     reaching: bool
+
+
+_GRID = np.linspace(0.0, 1.0, 201)
+_MIN_JERK_GRID = min_jerk(_GRID)
+
+
+def progress_phase(start, current, final):
+    """Phase of a minimum-jerk reach that has covered the share of the way from `start`
+    to `final` that `current` has (projected on that line)."""
+    way = np.asarray(final, float) - start
+    length = float(np.linalg.norm(way))
+    if length < 1e-3:
+        return 0.0
+    covered = float(np.clip((np.asarray(current, float) - start) @ way / length ** 2, 0, 1))
+    return float(np.interp(covered, _MIN_JERK_GRID, _GRID))
 
 
 def _clamped_horizon(plan, current, profile, period):
@@ -144,16 +163,28 @@ class ReachingController(_ControllerBase):
                                   dof_names=profile.joints)
         self._goal_mean, self._goal_cov = self.prior.marginal(1.0)
 
+    def reset(self):
+        super().reset()
+        self._start_hand = None
+
     def _reach(self, time, elapsed, predicted, tracked, state):
         s = self.settings
         if self.method == 'promp_tracked':
             predicted = None
+        if getattr(self, '_start_hand', None) is None:
+            self._start_hand = tracked.copy()
         target = blend_target(predicted, tracked, elapsed, s.alpha, s.tau)
         solution = self.ik.solve(target, s.target_variance, self._goal_mean, self._goal_cov)
         phase = min(elapsed / s.expected_duration, 1.0)
+        if s.progress_phase and predicted is not None:
+            phase = max(phase, progress_phase(self._start_hand, tracked, predicted))
         goal_cov = solution.covariance + s.goal_variance_floor * np.eye(len(state))
-        posterior = self.prior.condition_many([(phase, state, s.state_variance),
-                                               (1.0, solution.joints, goal_cov)])
+        observations = [(1.0, solution.joints, goal_cov)]
+        if phase < 1.0:
+            # Once the reach is due the state is no longer observed: next to the goal it
+            # would hold the arm where it is; the velocity clamp keeps the rest smooth.
+            observations.append((phase, state, s.state_variance))
+        posterior = self.prior.condition_many(observations)
         phases = np.minimum(phase + s.frame_period / s.expected_duration
                             * np.arange(1, s.horizon + 1), 1.0)
         plan, _ = posterior.marginal(phases)

@@ -62,26 +62,63 @@ class ArmKinematics:
                                   for n in self.joint_names])
         self.max_velocity = self.model.velocityLimit[self._columns].copy()
         self._q = pin.neutral(self.model)
+        # Per-call fast paths (a solver calls these a few times per frame): no index
+        # arrays when the reduced model already orders q and v like the profile, no
+        # rotation when the base frame is aligned with the model's root.
+        arm = np.arange(self.dof)
+        self._q_is_arm = self.model.nq == self.dof and np.array_equal(self._to_model, arm)
+        self._v_is_arm = self.model.nv == self.dof and np.array_equal(self._columns, arm)
+        self._base_aligned = np.array_equal(self._base_rotation, np.eye(3))
+        self._reference_frame = pin.LOCAL_WORLD_ALIGNED
 
     @property
     def dof(self):
         return len(self.joint_names)
 
+    @property
+    def base_rotation(self):
+        """Orientation (3, 3) of the base frame in the model's root frame (a copy)."""
+        return self._base_rotation.copy()
+
+    @property
+    def base_translation(self):
+        """Origin (3,) of the base frame in the model's root frame (a copy)."""
+        return self._base_translation.copy()
+
     def _model_q(self, q):
+        if self._q_is_arm:
+            return q
         self._q[self._to_model] = q
         return self._q
 
+    def _joints(self, q):
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.dof,):
+            raise ValueError(f'expected {self.dof} arm joint positions, got shape {q.shape}')
+        return q
+
+    def _to_base(self, world):
+        offset = world - self._base_translation
+        return offset if self._base_aligned else self._base_rotation.T @ offset
+
     def forward(self, q):
         """End-effector position (3,) in the base frame."""
-        pin.forwardKinematics(self.model, self.data, self._model_q(q))
-        world = pin.updateFramePlacement(self.model, self.data, self._ee).translation
-        return self._base_rotation.T @ (world - self._base_translation)
+        pin.forwardKinematics(self.model, self.data, self._model_q(self._joints(q)))
+        return self._to_base(pin.updateFramePlacement(self.model, self.data,
+                                                      self._ee).translation)
+
+    def root_position_and_jacobian(self, q):
+        """End-effector position (3,) and Jacobian (3, dof) in the model's root frame, for
+        `q` a float (dof,) array (not checked): the per-iteration call of a solver, which
+        folds `base_rotation`/`base_translation` into its own constants."""
+        jacobian = pin.computeFrameJacobian(self.model, self.data, self._model_q(q), self._ee,
+                                            self._reference_frame)
+        position = pin.updateFramePlacement(self.model, self.data, self._ee).translation
+        return position, (jacobian[:3] if self._v_is_arm else jacobian[:3, self._columns])
 
     def position_and_jacobian(self, q):
         """End-effector position (3,) and its Jacobian (3, dof) in the base frame."""
-        jacobian = pin.computeFrameJacobian(self.model, self.data, self._model_q(q), self._ee,
-                                            pin.LOCAL_WORLD_ALIGNED)
-        world = pin.updateFramePlacement(self.model, self.data, self._ee).translation
-        rotation_t = self._base_rotation.T
-        return (rotation_t @ (world - self._base_translation),
-                rotation_t @ jacobian[:3, self._columns])
+        position, jacobian = self.root_position_and_jacobian(self._joints(q))
+        jacobian = (jacobian.copy() if self._base_aligned
+                    else self._base_rotation.T @ jacobian)
+        return self._to_base(position), jacobian

@@ -21,10 +21,12 @@ refuse. It is an idealised servo, not a torque model:
 
 Core module: imports neither rclpy nor any ROS message package.
 """
+import contextlib
 from dataclasses import dataclass
 import logging
 import math
 import os
+import sys
 
 import numpy as np
 import pybullet as p
@@ -94,6 +96,20 @@ class ArmSpec:
         return [name for name, bad in zip(self.joint_names, mask) if bad]
 
 
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence the process's stdout file descriptor (C-level prints) for a moment."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, 'wb') as null:
+            os.dup2(null.fileno(), 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 class CommandRejected(ValueError):
     """A joint command the robot refused; the previous target stays in force."""
 
@@ -111,6 +127,7 @@ class FakeRobot:
         self._dt = 1.0 / self._rate
         self._steps = 0
         self._max_speed_ratio = 0.0
+        self.speed_corrections = 0   # physics steps where the speed guard had to act
         self._client = p.connect(p.DIRECT)
         try:
             self._load(gravity)
@@ -128,9 +145,10 @@ class FakeRobot:
         self._call(p.setTimeStep, self._dt)
         self._call(p.setGravity, 0.0, 0.0, -9.81 if gravity else 0.0)
         orientation = p.getQuaternionFromEuler((0.0, 0.0, spec.base_yaw))
-        self._body = self._call(
-            p.loadURDF, spec.urdf, basePosition=spec.base_position,
-            baseOrientation=orientation, useFixedBase=True)
+        with _quiet_stdout():   # pybullet prints URDF importer warnings from C
+            self._body = self._call(
+                p.loadURDF, spec.urdf, basePosition=spec.base_position,
+                baseOrientation=orientation, useFixedBase=True)
 
         joints = {}
         links = {self._call(p.getBodyInfo, self._body)[0].decode(): -1}
@@ -293,9 +311,12 @@ class FakeRobot:
         self._max_speed_ratio = max(self._max_speed_ratio, float(ratio.max()))
         fast = ratio > 1.0 + SPEED_TOLERANCE
         if np.any(fast):
-            _LOG.warning(
-                'joints %s moved at %s rad/s, above max_velocity %s; limiting',
-                self.spec._names(fast), speed[fast], vmax[fast])
+            # Warn once per robot; later corrections are counted (speed_corrections).
+            log = _LOG.debug if self.speed_corrections else _LOG.warning
+            log('joints %s moved at %s rad/s, above max_velocity %s; limiting (further '
+                'corrections are logged at debug level)', self.spec._names(fast), speed[fast],
+                vmax[fast])
+            self.speed_corrections += 1
             for i in np.flatnonzero(fast):
                 direction = math.copysign(1.0, q[i] - self._last_q[i])
                 q[i] = self._last_q[i] + direction * vmax[i] * self._dt

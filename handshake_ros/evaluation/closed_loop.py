@@ -1,0 +1,177 @@
+"""Closed-loop evaluation: held-out human partners against the fake robot.
+
+Each held-out episode is replayed frame by frame. The initiator is the human partner;
+the robot stands where the responder stood: its base frame is the responder's body
+frame (fixed at the episode start) shifted by the robot's placement. Per frame the
+LSTM sees the partner in the partner's own body frame, its prediction and the
+tracked hand go to the controller in the robot base frame, and the command drives
+the pybullet robot for one frame period. After the partner's hand has arrived the
+hand is held still for a while, as it is during the shake.
+
+Placement: the robot is moved so that its own mean final hand position (the learnt
+ProMP's final posture through its kinematics) meets the mean final hand of the
+partners; a small robot like Pepper stands closer than the human responder did.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from handshake_ros.control.reaching_controller import ControllerSettings, make_controller
+from handshake_ros.core.body_frame import estimate_body_frame
+from handshake_ros.core.kinect_joints import UPPER
+from handshake_ros.learning.hand_predictor import OnlineHandPredictor
+from handshake_ros.robots.task_space_ik import TaskSpaceIk
+from handshake_ros.sim.fake_robot import ArmSpec, CommandRejected, FakeRobot
+
+#: Frames after the partner's arrival during which the hand is held still.
+HOLD_FRAMES = 20
+#: The robot has arrived once its hand stays within this of where it ends (m).
+ARRIVAL_RADIUS = 0.02
+#: The robot has started once its hand has moved this far from its rest (m).
+START_RADIUS = 0.01
+#: A partner's final hand counts as reachable if IK gets the robot's hand this close (m).
+REACH_TOLERANCE = 0.005
+
+
+@dataclass
+class EpisodeRun:
+    """Everything one closed-loop run produced (all in the robot base frame)."""
+
+    source: str
+    method: str
+    times: np.ndarray          # (T,)
+    partner_hand: np.ndarray   # (T, 3) tracked
+    predicted: np.ndarray      # (T, 3)
+    target: np.ndarray         # (T, 3) blended (NaN before onset)
+    end_effector: np.ndarray   # (T, 3)
+    joints: np.ndarray         # (T, n) measured
+    commands: np.ndarray       # (T, n)
+    arrival_frame: int         # partner arrival (last frame of the episode)
+    reachable: bool            # the partner's final hand is within the robot's workspace
+    violations: int
+    speed_corrections: int
+
+
+class EpisodeGeometry:
+    """Frames of one episode: the partner's own frame and the robot base frame."""
+
+    def __init__(self, episode):
+        partner, responder = episode.joints[:, 0], episode.joints[:, 1]
+        self.partner_joints = partner
+        self.partner_frame = estimate_body_frame(partner)
+        self.responder_frame = estimate_body_frame(responder)
+
+    def to_responder(self, points):
+        return self.responder_frame.to_body(points)
+
+    def partner_final_hand(self):
+        return self.to_responder(self.partner_joints[-1, UPPER['HandRight']])
+
+
+def robot_placement(profile, kinematics, promp, episodes):
+    """Offset (3,) of the robot base in the responder's body frame (see module docstring)."""
+    robot_goal = kinematics.forward(profile.to_robot(promp.marginal(1.0)[0]))
+    human_goal = np.mean([EpisodeGeometry(e).partner_final_hand() for e in episodes], axis=0)
+    return human_goal - robot_goal
+
+
+def is_reachable(kinematics, profile, point, tolerance=REACH_TOLERANCE):
+    """Whether some posture within the profile's limits puts the hand at `point`."""
+    ik = TaskSpaceIk(kinematics, reach_tolerance=tolerance)
+    best = min(ik.solve(point, 1e-8, start, np.eye(len(start)) * 10.0, start=start).residual
+               for start in (profile.rest, (profile.lower + profile.upper) / 2))
+    return best <= tolerance
+
+
+def _arm_spec(profile):
+    return ArmSpec(urdf=str(profile.urdf), joint_names=profile.joints, lower=profile.lower,
+                   upper=profile.upper, max_velocity=profile.max_velocity,
+                   end_effector_link=profile.end_effector_frame, rest=profile.rest)
+
+
+def run_episode(episode, method, profile, kinematics, promp, predictor_model, placement,
+                settings=ControllerSettings(), hold_frames=HOLD_FRAMES):
+    """Replay one episode against a fresh fake robot; returns an EpisodeRun."""
+    geometry = EpisodeGeometry(episode)
+    controller = make_controller(method, profile, promp, kinematics, settings)
+    reachable = is_reachable(kinematics, profile, geometry.partner_final_hand() - placement)
+    predictor = OnlineHandPredictor(predictor_model)
+    partner = geometry.partner_joints
+    frames = len(partner) + hold_frames
+    period = settings.frame_period
+    log = {k: [] for k in ('hand', 'predicted', 'target', 'ee', 'q', 'cmd')}
+    violations = 0
+    with FakeRobot(_arm_spec(profile)) as robot:
+        for k in range(frames):
+            joints = partner[min(k, len(partner) - 1)]
+            local = geometry.partner_frame.to_body(joints)
+            prediction_camera = geometry.partner_frame.from_body(predictor.step(local))
+            predicted = geometry.to_responder(prediction_camera) - placement
+            tracked = geometry.to_responder(joints[UPPER['HandRight']]) - placement
+            state = robot.joint_state()[0]
+            command = controller.step(k * period, predicted, tracked, state)
+            try:
+                robot.command(command.names, command.positions)
+            except CommandRejected:
+                violations += 1
+            over = np.abs(command.positions - state) > profile.max_velocity * period + 1e-9
+            violations += int(over.any())
+            robot.step(period)
+            log['hand'].append(tracked)
+            log['predicted'].append(predicted)
+            log['target'].append(command.target)
+            log['ee'].append(kinematics.forward(robot.joint_state()[0]))
+            log['q'].append(robot.joint_state()[0])
+            log['cmd'].append(command.positions)
+        corrections = robot.speed_corrections
+    return EpisodeRun(source=episode.source, method=method,
+                      times=np.arange(frames) * period,
+                      partner_hand=np.array(log['hand']), predicted=np.array(log['predicted']),
+                      target=np.array(log['target']), end_effector=np.array(log['ee']),
+                      joints=np.array(log['q']), commands=np.array(log['cmd']),
+                      arrival_frame=len(partner) - 1, reachable=reachable,
+                      violations=violations,
+                      speed_corrections=corrections)
+
+
+def run_metrics(run, period):
+    """Final error, arrival and onset delays, jerk of one run."""
+    k = run.arrival_frame
+    final_error = float(np.linalg.norm(run.end_effector[k] - run.partner_hand[k]))
+    distance_to_end = np.linalg.norm(run.end_effector - run.end_effector[-1], axis=1)
+    outside = np.flatnonzero(distance_to_end > ARRIVAL_RADIUS)
+    robot_arrival = (outside[-1] + 1) if len(outside) else 0
+    moved = np.flatnonzero(np.linalg.norm(run.end_effector - run.end_effector[0], axis=1)
+                           > START_RADIUS)
+    robot_start = moved[0] if len(moved) else len(run.times)
+    velocity = np.diff(run.end_effector, axis=0) / period
+    jerk = np.diff(velocity, n=2, axis=0) / period ** 2
+    return {'final_error_m': final_error,
+            'arrival_delay_s': float((robot_arrival - k) * period),
+            'onset_delay_s': float(robot_start * period),   # the episode starts at onset
+            'max_jerk': float(np.linalg.norm(jerk, axis=1).max()) if len(jerk) else 0.0}
+
+
+def summarise(values):
+    values = np.asarray(values, dtype=float)
+    return {'mean': round(float(values.mean()), 4), 'std': round(float(values.std()), 4),
+            'median': round(float(np.median(values)), 4),
+            'p95': round(float(np.percentile(values, 95)), 4)}
+
+
+def evaluate_method(runs, period):
+    """The evaluation.json entry of one robot and method: metrics over the episodes with
+    a reachable partner hand, and the same over all episodes under `all_episodes`."""
+    def block(selected):
+        metrics = [run_metrics(r, period) for r in selected]
+        if not metrics:
+            return {'episodes': 0}
+        out = {key: summarise([m[key] for m in metrics]) for key in metrics[0]}
+        out['limit_violations'] = int(sum(r.violations for r in selected))
+        out['speed_guard_corrections'] = int(sum(r.speed_corrections for r in selected))
+        out['episodes'] = len(selected)
+        return out
+
+    result = block([r for r in runs if r.reachable])
+    result['all_episodes'] = block(runs)
+    return result

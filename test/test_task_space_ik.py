@@ -109,3 +109,210 @@ def test_bad_inputs_are_clear_errors(romeo):
         ik.solve(np.zeros(3), np.diag([1e-4, -1.0, 1e-4]), mean, cov)
     with pytest.raises(ValueError, match='prior mean'):
         ik.solve(np.zeros(3), 1e-4, mean[:2], cov)
+
+
+def gauss_newton_covariance(kin, joints, target_cov, prior_cov):
+    _, jacobian = kin.position_and_jacobian(joints)
+    return np.linalg.inv(jacobian.T @ np.linalg.inv(target_cov) @ jacobian
+                         + np.linalg.inv(prior_cov))
+
+
+def test_warm_started_stream_reaches_the_optimum_of_every_frame(romeo):
+    """A smoothly moving target with noise, warm-started: every frame's joints within the
+    step tolerance of a tight solve of that frame, exact outputs at those joints."""
+    rng = np.random.default_rng(4)
+    mean, cov = (romeo.lower + romeo.upper) / 2, np.eye(romeo.dof) * 0.15
+    target_cov = np.eye(3) * 1e-4
+    ik, tight = TaskSpaceIk(romeo), TaskSpaceIk(romeo, step_tolerance=1e-12, max_iterations=200)
+    start, goal = mean.copy(), np.clip(mean + rng.uniform(-0.6, 0.6, 4), romeo.lower, romeo.upper)
+    for s in np.linspace(0.0, 1.0, 60):
+        target = romeo.forward(start + s * (goal - start)) + rng.normal(0.0, 0.003, 3)
+        solution = ik.solve(target, target_cov, mean, cov)
+        exact = tight.solve(target, target_cov, mean, cov, start=solution.joints)
+        assert np.abs(solution.joints - exact.joints).max() < 3e-5
+        assert solution.iterations <= 6
+        assert solution.position == pytest.approx(romeo.forward(solution.joints), abs=1e-12)
+        assert solution.residual == pytest.approx(np.linalg.norm(solution.position - target))
+        assert solution.covariance == pytest.approx(
+            gauss_newton_covariance(romeo, solution.joints, target_cov, cov), rel=1e-9)
+        assert np.array_equal(solution.covariance, solution.covariance.T)
+
+
+def test_newton_steps_reach_the_gauss_newton_optimum_in_fewer_iterations(romeo):
+    mean, cov = prior(romeo)
+    px, py = 1e6, np.linalg.inv(cov)
+
+    def objective(y):
+        e, o = romeo.forward(y) - target, y - mean
+        return 0.5 * (px * e @ e + o @ py @ o)
+
+    rng = np.random.default_rng(5)
+    newton_iterations = gauss_iterations = 0
+    for _ in range(20):
+        target = romeo.forward(np.clip(mean + rng.normal(0, 0.4, 4), romeo.lower, romeo.upper))
+        target = target + rng.normal(0.0, 0.02, 3)     # a residual the prior keeps open
+        newton = TaskSpaceIk(romeo, step_tolerance=1e-10).solve(target, 1 / px, mean, cov)
+        gauss = TaskSpaceIk(romeo, step_tolerance=1e-10, max_iterations=500,
+                            second_order=False).solve(target, 1 / px, mean, cov)
+        # Gauss-Newton may stall a hair short where it crawls (a near-straight elbow).
+        assert objective(newton.joints) <= objective(gauss.joints) * (1 + 1e-12)
+        assert newton.joints == pytest.approx(gauss.joints, abs=1e-3)
+        newton_iterations += newton.iterations
+        gauss_iterations += gauss.iterations
+    assert newton_iterations < gauss_iterations / 2
+
+
+def test_position_hessian_matches_finite_differences_in_any_joint_order(romeo):
+    urdf = example_robot_urdf('romeo_description/urdf/romeo_small.urdf')
+    shuffled = ArmKinematics(urdf, ROMEO_ARM[::-1][1:] + ROMEO_ARM[-1:], 'body', 'r_gripper')
+    rng = np.random.default_rng(6)
+    for kin in (romeo, shuffled):
+        assert kin.revolute
+        for _ in range(5):
+            q, weight = rng.uniform(kin.lower, kin.upper), rng.normal(size=3)
+            hessian = kin.weighted_position_hessian(kin.root_position_and_jacobian(q)[1], weight)
+            eps = 1e-6
+            numeric = np.column_stack([
+                (kin.root_position_and_jacobian(q + eps * e)[1][:3]
+                 - kin.root_position_and_jacobian(q - eps * e)[1][:3]).T @ weight / (2 * eps)
+                for e in np.eye(kin.dof)])
+            assert np.abs(hessian - numeric).max() < 1e-7
+            assert np.array_equal(hessian, hessian.T)
+
+
+def test_a_rotated_base_frame_gives_the_same_joints(romeo):
+    """Targets and covariances in a tilted base frame (the neck, turned and pitched) are
+    the same problem as in the body frame."""
+    urdf = example_robot_urdf('romeo_description/urdf/romeo_small.urdf')
+    neck = ArmKinematics(urdf, ROMEO_ARM, 'NeckPitchLink', 'r_gripper',
+                         locked={'NeckYaw': 0.6, 'NeckPitch': 0.3})
+    rotation, translation = neck.base_rotation, neck.base_translation
+    assert not np.allclose(rotation, np.eye(3))
+    mean, cov = prior(romeo)
+    target_cov = np.diag([1e-4, 4e-4, 2e-4])
+    body_ik, neck_ik = TaskSpaceIk(romeo), TaskSpaceIk(neck)
+    rng = np.random.default_rng(7)
+    for _ in range(10):
+        target = romeo.forward(np.clip(mean + rng.normal(0, 0.3, 4), romeo.lower, romeo.upper))
+        in_body = body_ik.solve(target, target_cov, mean, cov)
+        in_neck = neck_ik.solve(rotation.T @ (target - translation),
+                                rotation.T @ target_cov @ rotation, mean, cov)
+        assert in_neck.joints == pytest.approx(in_body.joints, abs=1e-9)
+        assert in_neck.position == pytest.approx(rotation.T @ (in_body.position - translation))
+        assert in_neck.residual == pytest.approx(in_body.residual)
+        assert in_neck.covariance == pytest.approx(in_body.covariance, rel=1e-6)
+
+
+def test_joint_limits_hold_and_match_the_bounded_reference(romeo):
+    """Targets beyond a joint limit: the joints stop on it, at the bounded optimum."""
+    mean, cov = prior(romeo)
+    rng = np.random.default_rng(8)
+    held = 0
+    for _ in range(20):
+        q = np.clip(mean + rng.normal(0, 1.2, 4), romeo.lower, romeo.upper)  # often on one
+        target = romeo.forward(q) + rng.normal(0, 0.05, 3)
+        ik = TaskSpaceIk(romeo, step_tolerance=1e-9)
+        solution = ik.solve(target, 1e-3, mean, cov)
+        assert np.all(solution.joints >= romeo.lower) and np.all(solution.joints <= romeo.upper)
+        reference = reference_solve(romeo, target, 1e-3, mean, cov, start=solution.joints)
+        px, py = np.eye(3) * 1e3, np.linalg.inv(cov)
+
+        def objective(y):
+            e, o = romeo.forward(y) - target, y - mean
+            return 0.5 * (e @ px @ e + o @ py @ o)
+
+        assert objective(solution.joints) <= objective(reference) + 1e-9
+        held += np.any((solution.joints == romeo.lower) | (solution.joints == romeo.upper))
+    assert held >= 3
+
+
+def test_covariances_are_reread_when_their_values_change(romeo):
+    mean, cov = prior(romeo)
+    target = romeo.forward(mean + np.array([0.2, -0.1, 0.3, 0.2])) + 0.01
+    target_cov, prior_cov = np.eye(3) * 1e-4, cov.copy()
+    ik = TaskSpaceIk(romeo)
+    ik.solve(target, target_cov, mean, prior_cov)
+    target_cov *= 100.0                         # the same arrays, new values
+    prior_cov[0, 0] = 0.01
+    changed = ik.solve(target, target_cov, mean, prior_cov, start=mean)
+    fresh = TaskSpaceIk(romeo).solve(target, target_cov.copy(), mean, prior_cov.copy())
+    assert changed.joints == pytest.approx(fresh.joints, abs=1e-6)
+    assert changed.covariance == pytest.approx(fresh.covariance, rel=1e-6)
+    # A variance given as a float, (3,) variances or a matrix: the same problem.
+    for form in (1e-2, np.full(3, 1e-2), np.eye(3) * 1e-2):
+        assert ik.solve(target, form, mean, prior_cov, start=mean).joints == pytest.approx(
+            fresh.joints, abs=1e-6)
+
+
+def test_asymmetric_covariances_count_by_their_symmetric_part(romeo):
+    mean, cov = prior(romeo)
+    target = romeo.forward(mean + np.array([0.2, -0.1, 0.3, 0.2]))
+    skew = np.zeros((4, 4))
+    skew[0, 1], skew[1, 0] = 0.05, -0.05
+    solved = TaskSpaceIk(romeo).solve(target, 1e-3, mean, cov + skew)
+    symmetric = TaskSpaceIk(romeo).solve(target, 1e-3, mean, cov)
+    assert solved.joints == pytest.approx(symmetric.joints, abs=1e-9)
+
+
+def test_the_returned_joints_are_the_callers(romeo):
+    mean, cov = prior(romeo)
+    target = romeo.forward(mean + np.array([0.2, -0.1, 0.3, 0.2]))
+    ik = TaskSpaceIk(romeo)
+    first = ik.solve(target, 1e-4, mean, cov)
+    kept = first.joints.copy()
+    first.joints[:] = 0.0                       # must not move the warm start
+    again = ik.solve(target, 1e-4, mean, cov)
+    assert again.joints == pytest.approx(kept, abs=1e-9)
+
+
+def test_bad_covariances_and_starts_are_clear_errors(romeo):
+    mean, cov = prior(romeo)
+    ik = TaskSpaceIk(romeo)
+    target = romeo.forward(mean)
+    with pytest.raises(ValueError, match='target covariance must be a finite'):
+        ik.solve(target, np.full((3, 3), np.nan), mean, cov)
+    with pytest.raises(ValueError, match='target covariance must be a finite'):
+        ik.solve(target, np.diag([1e-4, np.inf, 1e-4]), mean, cov)
+    with pytest.raises(ValueError, match='prior covariance must be a finite'):
+        ik.solve(target, 1e-4, mean, np.eye(3))
+    with pytest.raises(ValueError, match='prior covariance is not positive definite'):
+        ik.solve(target, 1e-4, mean, -1.0)
+    with pytest.raises(ValueError, match='prior covariance must be a finite'):
+        ik.solve(target, 1e-4, mean, [0.1, np.nan, 0.1, 0.1])
+    with pytest.raises(ValueError, match='start'):
+        ik.solve(target, 1e-4, mean, cov, start=np.zeros(3))
+    with pytest.raises(ValueError, match='arm joint positions'):
+        romeo.forward(np.zeros(3))
+    # An error leaves the solver usable.
+    assert ik.solve(target, 1e-4, mean, cov).residual < 1e-2
+
+
+def test_the_bounded_step_is_the_box_constrained_minimiser():
+    """The step that leaves the joint box minimises its quadratic model within the box
+    (checked against L-BFGS-B on random models, joints on and off the bounds)."""
+    from scipy.optimize import minimize
+
+    from handshake_ros.robots.task_space_ik import _bounded_step
+    rng = np.random.default_rng(9)
+    for _ in range(100):
+        a = rng.normal(size=(4, 4))
+        matrix, gradient = a @ a.T + 0.3 * np.eye(4), rng.normal(size=4)
+        lower, upper = -rng.uniform(0.05, 1.0, 4), rng.uniform(0.05, 1.0, 4)
+        y = rng.uniform(lower, upper)
+        on = rng.random(4) < 0.3
+        y[on] = np.where(rng.random(on.sum()) < 0.5, lower[on], upper[on])
+        step, held = _bounded_step(np.linalg.inv(matrix).tolist(),
+                                   (-np.linalg.solve(matrix, gradient)).tolist(), y.tolist(),
+                                   list(zip(lower, upper)))
+        step = np.array(step)
+
+        def model(d):
+            return gradient @ d + 0.5 * d @ matrix @ d
+
+        best = minimize(model, np.zeros(4), jac=lambda d: gradient + matrix @ d,
+                        bounds=list(zip(lower - y, upper - y)), method='L-BFGS-B',
+                        options={'ftol': 1e-15, 'gtol': 1e-12})
+        assert np.all(y + step >= lower - 1e-12) and np.all(y + step <= upper + 1e-12)
+        assert model(step) <= best.fun + 1e-9
+        assert all(np.isclose(y[j] + step[j], lower[j]) or np.isclose(y[j] + step[j], upper[j])
+                   for j in held)

@@ -11,6 +11,7 @@ from handshake_ros.core.promp import ProMP
 from handshake_ros.core.promp_benchmark import benchmark_promp
 from handshake_ros.learning.hand_predictor import HandPredictor, load_predictor
 from handshake_ros.learning.predictor_benchmark import benchmark_predictor
+from handshake_ros.robots.ik_benchmark import benchmark_ik
 from handshake_ros.share_files import default_model_dir, PREDICTOR_FILE, PROMP_FILE
 
 
@@ -19,9 +20,11 @@ def add_parser(sub):
         'bench', help='measure per-frame latency (p50/p99, microseconds)',
         description='Single-threaded latency of the online hand predictor (our numpy step, '
                     'torch with carried state, and torch re-run over the whole history as '
-                    'the earlier public code did) and of the ProMP (fit of 200 demos x 4 DoF, '
-                    'one conditioning, a 100-step mean trajectory). Reports what it '
-                    'measured; nothing is asserted.')
+                    'the earlier public code did), of the ProMP (fit of 200 demos x 4 DoF, '
+                    'one conditioning, a 100-step mean trajectory) and of the task-space IK '
+                    'on Pepper (warm-started along a reaching target stream, against the '
+                    'earlier L-BFGS-B with finite differences on a tenth of the frames). '
+                    'Reports what it measured; nothing is asserted.')
     parser.add_argument('--frames', type=int, default=10000,
                         help='timed frames per stage after warm-up (default: %(default)s)')
     parser.add_argument('--models', metavar='DIR', default=None,
@@ -49,6 +52,9 @@ def run(args):
     model = load_predictor(path) if path.is_file() else HandPredictor().eval()
     stages = benchmark_predictor(model, frames=args.frames)
     stages.update(benchmark_promp(repeats=args.frames))
+    ik = benchmark_ik('pepper', frames=args.frames)
+    stages['ik_solve_pepper'] = ik['ik_solve']
+    stages['ik_reference_lbfgsb_pepper'] = ik['ik_reference_lbfgsb']
     promp_path = folder / PROMP_FILE
     if promp_path.is_file():
         stages['condition_shipped_promp'] = _condition_cost(ProMP.load(promp_path), args.frames)
@@ -57,12 +63,16 @@ def run(args):
               'stages': stages,
               'speedup_lstm_step_vs_rerun_p50': round(
                   stages['lstm_rerun_history_torch']['p50_us']
-                  / stages['lstm_step_numpy']['p50_us'], 1)}
+                  / stages['lstm_step_numpy']['p50_us'], 1),
+              'speedup_ik_vs_lbfgsb_p50': ik['ik_speedup_p50'],
+              'ik_mean_iterations': ik['ik_mean_iterations']}
     width = max(len(name) for name in stages)
     print(f'{"stage":<{width}}  {"p50 us":>9}  {"p99 us":>9}')
     for name, numbers in stages.items():
         print(f'{name:<{width}}  {numbers["p50_us"]:>9.2f}  {numbers["p99_us"]:>9.2f}')
     print(f'online numpy LSTM step vs re-running torch over the history: '
           f'{result["speedup_lstm_step_vs_rerun_p50"]}x faster at p50')
+    print(f'task-space IK (Pepper, {ik["ik_mean_iterations"]} iterations per solve) vs the '
+          f'earlier L-BFGS-B: {ik["ik_speedup_p50"]}x faster at p50')
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=1) + '\n')

@@ -2,9 +2,10 @@
 import argparse
 import sys
 
-from handshake_ros.cli import bench_command, dataset_command, synth_command, train_command
+from handshake_ros.cli import (bench_command, dataset_command, evaluate_command, synth_command,
+                               train_command)
 
-COMMANDS = (synth_command, dataset_command, train_command, bench_command)
+COMMANDS = (synth_command, dataset_command, train_command, evaluate_command, bench_command)
 
 
 def build_parser():

@@ -10,6 +10,18 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+_REVOLUTE = ('JointModelRX', 'JointModelRY', 'JointModelRZ', 'JointModelRevoluteUnaligned')
+
+
+def cross_matrix(weight):
+    """The (3, 3) matrix C with C @ v = v x weight."""
+    wx, wy, wz = np.asarray(weight, dtype=float).tolist()
+    return np.array(((0.0, wz, -wy), (-wz, 0.0, wx), (wy, -wx, 0.0)))
+
+
+#: CROSS_TENSOR @ w == cross_matrix(w), one product for a caller with w in an array.
+CROSS_TENSOR = np.stack([cross_matrix(e) for e in np.eye(3)], axis=-1)
+
 
 class ArmKinematics:
     """The arm chain from `base_frame` to `end_effector_frame` of a URDF."""
@@ -70,6 +82,12 @@ class ArmKinematics:
         self._v_is_arm = self.model.nv == self.dof and np.array_equal(self._columns, arm)
         self._base_aligned = np.array_equal(self._base_rotation, np.eye(3))
         self._reference_frame = pin.LOCAL_WORLD_ALIGNED
+        # Second derivatives of the hand position follow from the Jacobian alone when every
+        # arm joint is revolute: d J_k / d q_j = a_j x J_k for joint j at or before joint k
+        # on the chain (a_j its world axis), and the model numbers v along the chain.
+        self.revolute = all(self.model.joints[self.model.getJointId(n)].shortname()
+                            in _REVOLUTE for n in self.joint_names)
+        self._proximal = self._columns[:, None] <= self._columns[None, :]
 
     @property
     def dof(self):
@@ -108,17 +126,48 @@ class ArmKinematics:
                                                       self._ee).translation)
 
     def root_position_and_jacobian(self, q):
-        """End-effector position (3,) and Jacobian (3, dof) in the model's root frame, for
-        `q` a float (dof,) array (not checked): the per-iteration call of a solver, which
-        folds `base_rotation`/`base_translation` into its own constants."""
+        """End-effector position (3,) and Jacobian (6, dof) in the model's root frame (rows:
+        linear then angular velocity, LOCAL_WORLD_ALIGNED) for `q` a float (dof,) array (not
+        checked): the per-iteration call of a solver, which folds `base_rotation` and
+        `base_translation` into its own constants. See also `root_linearizer`."""
         jacobian = pin.computeFrameJacobian(self.model, self.data, self._model_q(q), self._ee,
                                             self._reference_frame)
         position = pin.updateFramePlacement(self.model, self.data, self._ee).translation
-        return position, (jacobian[:3] if self._v_is_arm else jacobian[:3, self._columns])
+        return position, (jacobian if self._v_is_arm else jacobian[:, self._columns])
+
+    def root_linearizer(self):
+        """`root_position_and_jacobian` as a function with its lookups done once (for a
+        solver's inner loop; it shares this object's Pinocchio data)."""
+        if not (self._q_is_arm and self._v_is_arm):
+            return self.root_position_and_jacobian
+        model, data, frame, reference = self.model, self.data, self._ee, self._reference_frame
+        jacobian_of, placement_of = pin.computeFrameJacobian, pin.updateFramePlacement
+
+        def linearize(q):
+            jacobian = jacobian_of(model, data, q, frame, reference)
+            return placement_of(model, data, frame).translation, jacobian
+        return linearize
+
+    def weighted_position_hessian(self, jacobian, weight):
+        """sum_i weight_i d^2 p_i / dq^2 (dof, dof) for the root-frame `jacobian` (6, dof) of
+        `root_position_and_jacobian` and a root-frame `weight` (3,): the second-order term
+        of a least-squares Hessian. Revolute arms only (see `revolute`)."""
+        return self.crossed_position_hessian(jacobian[:3], jacobian[3:], cross_matrix(weight))
+
+    def crossed_position_hessian(self, linear, angular, cross):
+        """`weighted_position_hessian` from the linear and angular rows (3, dof) of the
+        Jacobian and the weight w as `cross_matrix(w)`, for a caller that has them as
+        arrays of its own."""
+        if not self.revolute:
+            raise ValueError('the position Hessian from the Jacobian needs revolute joints')
+        # d(w . J_k) / dq_j = a_j . (J_k x w) for joint j at or before joint k (a_j: the
+        # angular rows, J_k: the linear ones).
+        mixed = angular.T @ (cross @ linear)
+        return np.where(self._proximal, mixed, mixed.T)
 
     def position_and_jacobian(self, q):
         """End-effector position (3,) and its Jacobian (3, dof) in the base frame."""
         position, jacobian = self.root_position_and_jacobian(self._joints(q))
-        jacobian = (jacobian.copy() if self._base_aligned
-                    else self._base_rotation.T @ jacobian)
+        jacobian = (jacobian[:3].copy() if self._base_aligned
+                    else self._base_rotation.T @ jacobian[:3])
         return self._to_base(position), jacobian

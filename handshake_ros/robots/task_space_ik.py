@@ -10,13 +10,16 @@ wrong covariance; `reference_solve` keeps that approach for the benchmark.
 
 The solver runs once per control frame on 4x4 systems, where every numpy call costs
 about a microsecond, so it is written to make few of them: both Gaussian terms are
-whitened once per call (W^T W = Sigma^-1, cached while the covariance values repeat)
-and stacked into one residual r = [Wx (f(y) - x*); Wy (y - mu)] with Jacobian
+whitened (W^T W = Sigma^-1, recomputed only when a covariance's values change) and
+stacked into one residual r = [Wx (f(y) - x*); Wy (y - mu)] with Jacobian
 S = [Wx J; Wy], and a single product [S | r]^T [S | r] gives the Gauss-Newton matrix,
-the gradient and twice the cost at once. A step of the Gauss-Newton matrix is always
-defined (the prior makes it positive definite), so damping starts at zero and only
-grows after a step that fails to lower the cost; the bound logic runs only when a
-step leaves the joint box.
+the gradient and twice the cost at once. The Gauss-Newton matrix is always positive
+definite (the prior), so damping starts at zero and only grows after a step that fails
+to lower the cost. Steps are Newton's where that is safe (see `TaskSpaceIk.solve`):
+with the prior keeping a residual open that Sigma_x weights heavily, Gauss-Newton alone
+converges linearly, slowly near a stretched arm. Iterations stop once the next step
+would be shorter than the tolerance, extrapolated from the last two. The bound logic
+(an exact box-constrained step, in plain floats) runs only when a step leaves the box.
 """
 from dataclasses import dataclass
 import math
@@ -24,6 +27,8 @@ import math
 import numpy as np
 from scipy.linalg import lapack
 from scipy.optimize import minimize
+
+from handshake_ros.robots.arm_kinematics import CROSS_TENSOR
 
 
 @dataclass(frozen=True)
@@ -33,11 +38,28 @@ class IkSolution:
     position: np.ndarray    # (3,) f(y*)
     residual: float         # |f(y*) - x*| in metres
     reachable: bool         # residual within the solver's reach tolerance
-    iterations: int         # Levenberg-Marquardt steps computed
+    iterations: int         # steps computed (one shorter than the tolerance is not taken)
+
+
+#: The longest Gauss-Newton step (rad) whose predicted residual weights the curvature
+#: term; beyond it the Gauss-Newton step is taken (far from the optimum that prediction,
+#: and so the Newton model, misleads).
+TRUST_STEP = 0.1
+#: Squared contraction of two undamped steps, |d_k|^2 / |d_k-1|^2, above which the
+#: curvature term is recomputed (a stale term contracts slowly: 0.04 is c = 1/5).
+SLOW_CONTRACTION = 0.04
 
 
 def _finite(vector):
     return all(map(math.isfinite, vector.tolist()))
+
+
+def _key(cov):
+    """What identifies a covariance's values (a float, or an array's shape and bytes)."""
+    if type(cov) is float:
+        return cov
+    cov = np.asarray(cov, dtype=float)
+    return cov.shape, cov.tobytes()
 
 
 def _whitening(cov, size, what):
@@ -46,49 +68,36 @@ def _whitening(cov, size, what):
     variances or a (size, size) matrix (its symmetric part)."""
     cov = np.asarray(cov, dtype=float)
     if cov.ndim < 2:
-        variances = np.broadcast_to(cov, (size,)) if cov.ndim == 0 else cov
-        if variances.shape != (size,) or not _finite(variances):
+        variances = cov.tolist()
+        variances = [variances] * size if cov.ndim == 0 else variances
+        if len(variances) != size or not all(map(math.isfinite, variances)):
             raise ValueError(f'{what} must be a finite variance, ({size},) or ({size}, '
                              f'{size}), got shape {cov.shape}')
-        if not (variances > 0).all():
+        if min(variances) <= 0.0:
             raise ValueError(f'{what} is not positive definite')
-        return np.diag(1.0 / np.sqrt(variances)), float(variances.sum())
-    if cov.shape != (size, size) or not np.isfinite(cov).all():
+        return np.diag([1.0 / math.sqrt(v) for v in variances]), math.fsum(variances)
+    if cov.shape != (size, size):
         raise ValueError(f'{what} must be a finite variance, ({size},) or ({size}, {size}), '
                          f'got shape {cov.shape}')
     cov = 0.5 * (cov + cov.T)
     factor, info = lapack.dpotrf(cov, lower=1)
     if info == 0:
         inverse, info = lapack.dtrtri(factor, lower=1)
-    if info != 0:
-        raise ValueError(f'{what} is not positive definite')
-    return inverse, float(np.trace(cov))
+    trace = float(cov.trace())
+    # NaN or inf off the diagonal make the factorisation fail (a NaN pivot), on it the
+    # trace infinite (or the factorisation fail): the full check only then, for the message.
+    if info != 0 or not math.isfinite(trace):
+        if not np.isfinite(cov).all():
+            raise ValueError(f'{what} must be a finite variance, ({size},) or ({size}, '
+                             f'{size}), got non-finite values')
+        if info != 0:
+            raise ValueError(f'{what} is not positive definite')
+    return inverse, trace
 
 
 def _precision(cov, size, what):
     whitening = _whitening(cov, size, what)[0]
     return whitening.T @ whitening
-
-
-class _WhiteningCache:
-    """The last covariance's whitening, recomputed only when its shape or values change
-    (a byte comparison, a fraction of a microsecond for a 4x4 matrix)."""
-
-    def __init__(self, size, what, transform=None):
-        self.size, self.what, self.transform = size, what, transform
-        self.key = self.value = None
-
-    def get(self, cov):
-        """(W, trace(Sigma), changed)."""
-        array = np.asarray(cov, dtype=float)
-        key = (array.shape, array.tobytes())
-        if key == self.key:
-            return self.value + (False,)
-        whitening, trace = _whitening(array, self.size, self.what)
-        if self.transform is not None:
-            whitening = whitening @ self.transform
-        self.key, self.value = key, (whitening, trace)
-        return whitening, trace, True
 
 
 def _solve_pd(system, rhs):
@@ -99,150 +108,309 @@ def _solve_pd(system, rhs):
     return solution
 
 
-def _bounded_step(system, gradient, y, kin):
-    """Newton step with the joints held that sit on a bound and would be pushed past it
-    (a projected step alone stalls there)."""
-    step = _solve_pd(system, -gradient)
-    blocked = ((y <= kin.lower) & (step < 0)) | ((y >= kin.upper) & (step > 0))
-    if blocked.any():
-        free = ~blocked
-        step = np.zeros_like(step)
-        if free.any():
-            step[free] = _solve_pd(system[np.ix_(free, free)], -gradient[free])
-    return step
+def _leaves(values, bounds):
+    """Whether any of the floats `values` is outside its (low, high) in `bounds`."""
+    for value, (low, high) in zip(values, bounds):
+        if not low <= value <= high:
+            return True
+    return False
+
+
+def _small_solve(matrix, rhs):
+    """x with matrix @ x = rhs for a small positive definite matrix, lists of floats
+    (Gaussian elimination: no numpy calls for a 1x1 or 2x2 system)."""
+    size = len(rhs)
+    rows = [list(row) + [value] for row, value in zip(matrix, rhs)]
+    for k in range(size):
+        pivot = rows[k][k]
+        for i in range(k + 1, size):
+            factor = rows[i][k] / pivot
+            for j in range(k, size + 1):
+                rows[i][j] -= factor * rows[k][j]
+    solution = [0.0] * size
+    for k in range(size - 1, -1, -1):
+        solution[k] = (rows[k][size] - sum(rows[k][j] * solution[j]
+                                           for j in range(k + 1, size))) / rows[k][k]
+    return solution
+
+
+def _bounded_step(inverse, free_step, y, bounds):
+    """(step, held) as lists: the minimiser d of the quadratic model q(d) = g.d + d.A.d / 2
+    over the joint box, lower <= y + d <= upper, given its unconstrained minimiser
+    `free_step` x = -A^-1 g and `inverse` A^-1 (a nested list); `held` lists the joints
+    on a bound. (A projected step alone would distort the free joints, and stall on a
+    bound.) Primal active set: from d = 0 (y is inside), move towards the minimiser with
+    the held joints fixed, x + A^-1 E_H w with w = (A^-1)_HH^-1 (t_H - x_H), up to the
+    first bound in the way (then hold that joint there), and release the held joint that
+    the model pulls back inside the most (its slope w_j of the wrong sign) until none."""
+    joints = range(len(free_step))
+    step, held, fixed, sides, weights = [0.0] * len(free_step), [], [], [], []
+    for _ in range(4 * len(free_step)):
+        if not held:
+            target = free_step
+        elif len(held) == 1:
+            j = held[0]
+            weights = [(fixed[0] - free_step[j]) / inverse[j][j]]
+            target = [x + row[j] * weights[0] for x, row in zip(free_step, inverse)]
+        else:
+            weights = _small_solve([[inverse[a][b] for b in held] for a in held],
+                                   [t - free_step[j] for t, j in zip(fixed, held)])
+            target = [x + sum(row[j] * w for j, w in zip(held, weights))
+                      for x, row in zip(free_step, inverse)]
+        for j, t in zip(held, fixed):
+            target[j] = t
+        # The first free joint to reach a bound on the way from step to target.
+        fraction, blocking = 1.0, None
+        for j in joints:
+            if j in held:
+                continue
+            low, high = bounds[j]
+            end = y[j] + target[j]
+            if end > high or end < low:
+                limit, side = (high, -1.0) if end > high else (low, 1.0)
+                part = (limit - y[j] - step[j]) / (target[j] - step[j])
+                if part < fraction:
+                    fraction, blocking = part, (j, limit - y[j], side)
+        if blocking is not None:
+            step = [a + fraction * (b - a) for a, b in zip(step, target)]
+            j, t, side = blocking
+            held.append(j), fixed.append(t), sides.append(side)
+            step[j] = t
+            continue
+        step = target
+        if not held:
+            break
+        # The model's slope on a held joint is w_j: one on its lower bound (side 1) must
+        # have w_j >= 0 (pushing down), on its upper bound (side -1) w_j <= 0; release the
+        # worst.
+        worst, k = min((side * w, k) for k, (side, w) in enumerate(zip(sides, weights)))
+        if worst >= 0.0:
+            break
+        del held[k], fixed[k], sides[k]
+    return step, held
 
 
 class TaskSpaceIk:
     """Prior-weighted inverse kinematics of one arm (see the module docstring).
 
-    One instance keeps the warm start and work buffers: use one per thread."""
+    An instance keeps the warm start, caches and work buffers: use one per thread."""
 
     def __init__(self, kinematics, max_iterations=30, step_tolerance=1e-5,
-                 reach_tolerance=0.01):
+                 reach_tolerance=0.01, second_order=True):
+        """`step_tolerance` (rad): stop once the next step would be shorter.
+        `second_order`: Newton steps, adding to Gauss-Newton the curvature of f weighted by
+        the residual (exact from the Jacobian of a revolute arm); see `solve`. The
+        covariance is the Laplace (Gauss-Newton) one either way."""
         self.kinematics = kinematics
         self.max_iterations = int(max_iterations)
         self.step_tolerance = float(step_tolerance)
         self.reach_tolerance = float(reach_tolerance)
-        self._last = None
-        n = kinematics.dof
+        self.second_order = bool(second_order) and kinematics.revolute
+        self._linearize = kinematics.root_linearizer()
+        # The last solution (y, y as a list, root-frame hand position, Jacobian) and whether
+        # that Jacobian is still in the stack.
+        self._last, self._stacked = None, False
+        n = self._n = kinematics.dof
         rotation = kinematics.base_rotation
         self._rotation = None if np.array_equal(rotation, np.eye(3)) else rotation
+        self._rotation_t = rotation.T.copy()
         self._translation = kinematics.base_translation
         # The task-space error is taken in the model's root frame, e = p - (t + R x*), so
-        # the base rotation goes into the target whitening: Wx R^T.
-        self._target_whitening = _WhiteningCache(3, 'IK target covariance', rotation.T)
-        self._prior_whitening = _WhiteningCache(n, 'IK prior covariance')
+        # the base rotation goes into the target whitening: Wx R^T. Block diagonal
+        # (Wx R^T, 0, Wy): the zero block skips the Jacobian's angular rows.
+        self._whitening = np.zeros((3 + n, 6 + n))
+        self._target_key = self._prior_key = self._cross_map = self._prior_trace = None
         self._lower, self._upper = kinematics.lower.copy(), kinematics.upper.copy()
         self._bounds = tuple(zip(self._lower.tolist(), self._upper.tolist()))
         self._eye = np.eye(n)
-        # [J | e] in the root frame, the whitened stack [S | r] and two Gram matrices
-        # [S | r]^T [S | r] (the current point's and a candidate's).
-        self._chain = np.zeros((3, n + 1))
-        self._stack = np.zeros((3 + n, n + 1))
-        self._offset = np.zeros(n)
-        self._grams = (np.zeros((n + 1, n + 1)), np.zeros((n + 1, n + 1)))
+        # The unwhitened stack [[J, e], [J_angular, 0], [I, y - mu]] (J, e in the root frame),
+        # the whitened one [S | r] and two Gram matrices [S | r]^T [S | r] with views of
+        # their Gauss-Newton matrix and gradient (the current point's and a candidate's).
+        raw = self._raw = np.zeros((6 + n, n + 1))
+        raw[6:, :n] = self._eye
+        stack = self._stack = np.zeros((3 + n, n + 1))
+        self._stack_t = stack.T
+        grams = (np.zeros((n + 1, n + 1)), np.zeros((n + 1, n + 1)))
+        self._grams = tuple((gram, gram[:n, :n], gram[:n, n]) for gram in grams)
+        self._cost_index = (n + 1) * (n + 1) - 1
+        predictor = np.ones(n + 1)              # [d; 1]: r + S d = [S | r] [d; 1]
+        self._views = (raw[:6, :n], raw[:3, n], raw[6:, n], raw[:3, :n], raw[3:6, :n],
+                       stack[:3], predictor, predictor[:n])
 
     def reset(self):
         """Forget the warm start (a new interaction)."""
-        self._last = None
+        self._last, self._stacked = None, False
 
     def _start(self, start, mean):
-        if start is None:
-            if self._last is not None:
-                return self._last
-            start = mean
-        else:
+        if start is not None:
             start = np.asarray(start, dtype=float)
             if start.shape != mean.shape or not _finite(start):
                 raise ValueError(f'IK start must be a finite ({mean.shape[0]},) vector')
-        return np.minimum(np.maximum(start, self._lower), self._upper)
-
-    def _inside(self, q):
-        for value, (low, high) in zip(q.tolist(), self._bounds):
-            if not low <= value <= high:
-                return False
-        return True
+        return np.minimum(np.maximum(mean if start is None else start, self._lower),
+                          self._upper)
 
     def solve(self, target, target_cov, prior_mean, prior_cov, start=None):
-        kin, n = self.kinematics, self.kinematics.dof
+        """The MAP joints for hand target x* (3,) with covariance Sigma_x (a variance, (3,)
+        variances or (3, 3), in the base frame) and the prior N(mu, Sigma_y) (Sigma_y
+        likewise), from `start`, else the last solution, else mu.
+
+        Damped (Levenberg-Marquardt) steps on the joint box: a step that would leave it is
+        the exact minimiser of the step's quadratic model within the box. With
+        `second_order`, the model's matrix adds to Gauss-Newton's the curvature of f
+        weighted by Px times the residual that the (bounded) Gauss-Newton step predicts,
+        near the optimum's residual (the current one would also count the part the step
+        removes). It is computed at the first step shorter than TRUST_STEP (longer ones
+        are taken as Gauss-Newton's) and kept, a quasi-Newton model, unless the steps
+        contract slowly; where it is not positive definite the step is Gauss-Newton's."""
+        n = self._n
         target = np.asarray(target, dtype=float)
         mean = np.asarray(prior_mean, dtype=float)
         if target.shape != (3,) or not _finite(target):
             raise ValueError(f'IK target must be a finite (3,) position, got {target!r}')
         if mean.shape != (n,) or not _finite(mean):
             raise ValueError(f'IK prior mean must be a finite ({n},) vector')
-        target_white = self._target_whitening.get(target_cov)[0]
-        prior_white, prior_trace, changed = self._prior_whitening.get(prior_cov)
-        stack, chain, offset = self._stack, self._chain, self._offset
-        if changed:
-            stack[3:, :n] = prior_white
+        whitening, raw, stack, stack_t = self._whitening, self._raw, self._stack, self._stack_t
+        # The whitenings, recomputed only when a covariance's shape or values change (a
+        # byte comparison, a fraction of a microsecond).
+        key = _key(target_cov)
+        if key != self._target_key:
+            target_white = _whitening(target_cov, 3, 'IK target covariance')[0] \
+                @ self._rotation_t
+            whitening[:3, :3] = target_white
+            self._cross_map = CROSS_TENSOR @ target_white.T
+            self._target_key = key
+        key = _key(prior_cov)
+        if key != self._prior_key:
+            prior_white, self._prior_trace = _whitening(prior_cov, n, 'IK prior covariance')
+            whitening[3:, 6:] = prior_white
+            self._prior_key = key
+        (raw_jacobian, raw_error, raw_offset, raw_linear, raw_angular, stack_task, predictor,
+         predictor_step) = self._views
         goal = target + self._translation if self._rotation is None \
             else self._rotation @ target + self._translation
-        y = self._start(start, mean)
-        linearize_at = kin.root_position_and_jacobian
-        chain_jacobian, chain_error = chain[:, :n], chain[:, n]
-        stack_task, stack_prior = stack[:3], stack[3:, n]
-
-        def linearize(q, gram):
-            """Root-frame hand position at q; fills gram = [S | r]^T [S | r] at q."""
-            position, jacobian = linearize_at(q)
-            chain_jacobian[...] = jacobian
-            np.subtract(position, goal, out=chain_error)
-            np.matmul(target_white, chain, out=stack_task)
-            np.subtract(q, mean, out=offset)
-            np.matmul(prior_white, offset, out=stack_prior)
-            np.matmul(stack.T, stack, out=gram)
-            return position
-
-        gram, spare = self._grams
-        position = linearize(y, gram)
-        cost = gram[n, n]                       # twice the objective
-        tolerance = self.step_tolerance ** 2
-        # A step is Gauss-Newton's to within 10 % while the damping stays below a tenth of
-        # the prior precision's smallest eigenvalue (>= 1 / trace Sigma_y): only then
+        (gram, hessian, gradient), spare = self._grams
+        stacked, self._stacked = self._stacked, False   # (until this call returns)
+        if start is None and self._last is not None:
+            # The warm start's linearization is still valid; its Jacobian may still be in
+            # the stack.
+            y, y_list, position, jacobian = self._last
+            if not stacked:
+                raw_jacobian[...] = jacobian
+        else:
+            y = self._start(start, mean)
+            y_list = y.tolist()
+            position, jacobian = self._linearize(y)
+            raw_jacobian[...] = jacobian
+        np.subtract(position, goal, out=raw_error)
+        np.subtract(y, mean, out=raw_offset)
+        np.matmul(whitening, raw, out=stack)
+        np.matmul(stack_t, stack, out=gram)
+        cost = gram.item(self._cost_index)           # twice the objective
+        kin, eye, bounds, cost_index = self.kinematics, self._eye, self._bounds, self._cost_index
+        linearize = self._linearize
+        cross_map, tolerance = self._cross_map, self.step_tolerance ** 2
+        # A step is within 10 % of the undamped one while the damping stays below a tenth
+        # of the prior precision's smallest eigenvalue (>= 1 / trace Sigma_y): only then
         # does a short step mean convergence rather than heavy damping.
-        undamped = 0.1 / prior_trace
-        damping, iterations = 0.0, 0
+        undamped = 0.1 / self._prior_trace
+        second_order = self.second_order
+        curvature, refresh, stacked = None, second_order, True
+        damping, iterations, previous, face, previous_face = 0.0, 0, None, None, None
         while iterations < self.max_iterations:
             iterations += 1
-            hessian, gradient = gram[:n, :n], gram[:n, n]
-            system = hessian if damping == 0.0 else hessian + damping * self._eye
-            _, solution, info = lapack.dposv(system, gradient)
+            model = hessian
+            system = hessian if damping == 0.0 else hessian + damping * eye
+            if refresh and stacked:
+                # The stack holds the current point. The residual the Gauss-Newton step
+                # d (held on the bounds it would cross) predicts is trusted for a short
+                # step only, else that step is taken.
+                _, solution, info = lapack.dposv(system, gradient)
+                if info == 0:
+                    np.negative(solution, out=predictor_step)
+                    step_list = predictor_step.tolist()
+                    if _leaves([a + b for a, b in zip(y_list, step_list)], bounds):
+                        step_list = _bounded_step(_solve_pd(system, eye).tolist(), step_list,
+                                                  y_list, bounds)[0]
+                        predictor_step[...] = step_list
+                    if math.hypot(*step_list) < TRUST_STEP:
+                        # The weight Px e' = Wx^T (r + S d) for that residual e', as its
+                        # cross matrix: one product with CROSS_TENSOR Wx^T.
+                        curvature = kin.crossed_position_hessian(
+                            raw_linear, raw_angular, cross_map @ (stack_task @ predictor))
+                        refresh = False
+                    else:
+                        curvature = None
+            if curvature is not None:
+                model = hessian + curvature
+                system = model if damping == 0.0 else model + damping * eye
+                _, solution, info = lapack.dposv(system, gradient)
+            elif not (refresh and stacked):
+                _, solution, info = lapack.dposv(system, gradient)
+            if info != 0 and curvature is not None:
+                model = hessian                     # not convex here: Gauss-Newton
+                system = model if damping == 0.0 else model + damping * eye
+                _, solution, info = lapack.dposv(system, gradient)
             if info != 0:
                 raise np.linalg.LinAlgError('IK normal equations are not positive definite')
             candidate = y - solution
-            if self._inside(candidate):
-                moved = solution.dot(solution)
-                predicted = damping * moved + gradient.dot(solution)
+            candidate_list = candidate.tolist()
+            if _leaves(candidate_list, bounds):
+                step, held = _bounded_step(_solve_pd(system, eye).tolist(),
+                                           [-x for x in solution.tolist()], y_list, bounds)
+                candidate_list = [min(max(value + change, low), high) for value, change,
+                                  (low, high) in zip(y_list, step, bounds)]
+                candidate, face = np.array(candidate_list), tuple(sorted(held))
             else:
-                candidate = np.minimum(np.maximum(
-                    y + _bounded_step(system, gradient, y, kin), self._lower), self._upper)
-                taken = candidate - y
-                moved = taken.dot(taken)
-                predicted = -2.0 * gradient.dot(taken) - taken @ hessian @ taken
+                face = None
+            moved = math.dist(candidate_list, y_list) ** 2
             if moved < tolerance and damping <= undamped:
                 break
-            candidate_position = linearize(candidate, spare)
-            decrease = cost - spare[n, n]
-            if decrease > 0:
-                y, position, cost = candidate, candidate_position, spare[n, n]
-                gram, spare = spare, gram
-                ratio = decrease / predicted if predicted > 0 else 1.0
-                damping *= max(1 / 3, 1 - (2 * ratio - 1) ** 3)
-                if damping < 1e-3 * undamped:
-                    damping = 0.0
+            candidate_position, candidate_jacobian = linearize(candidate)
+            raw_jacobian[...] = candidate_jacobian
+            np.subtract(candidate_position, goal, out=raw_error)
+            np.subtract(candidate, mean, out=raw_offset)
+            np.matmul(whitening, raw, out=stack)
+            candidate_gram = spare[0]
+            np.matmul(stack_t, stack, out=candidate_gram)
+            candidate_cost = candidate_gram.item(cost_index)
+            decrease = cost - candidate_cost
+            if decrease > 0.0:
+                free = damping <= undamped
+                if damping > 0.0:
+                    # Gain ratio: the decrease over the model's, -g.d - d.H.d / 2 for the
+                    # step d taken and H the model's matrix (both times two).
+                    taken = candidate - y
+                    predicted = float(-2.0 * gradient.dot(taken) - taken @ model @ taken)
+                    ratio = decrease / predicted if predicted > 0.0 else 1.0
+                    damping *= max(1 / 3, 1 - (2 * ratio - 1) ** 3)
+                    if damping < 1e-3 * undamped:
+                        damping = 0.0
+                y, y_list, cost, stacked = candidate, candidate_list, candidate_cost, True
+                position, jacobian = candidate_position, candidate_jacobian
+                (gram, hessian, gradient), spare = spare, (gram, hessian, gradient)
                 if decrease <= 1e-12 * cost:
                     break
+                if free and previous is not None and face == previous_face:
+                    # Two undamped steps in a row (on the same face of the joint box)
+                    # contracting by c = |d_k| / |d_k-1| < 1/2: the next one, about c |d_k|
+                    # (less under quadratic convergence), would be below the tolerance,
+                    # so y is already that close to the optimum.
+                    if moved < 0.25 * previous and moved * moved < tolerance * previous:
+                        break
+                    # Contracting slowly: a stale (or no) curvature term.
+                    refresh = refresh or (second_order and moved > SLOW_CONTRACTION * previous)
+                previous, previous_face = (moved if free else None), face
             else:
-                scale = hessian.trace() / n
+                previous, stacked = None, False
+                scale = float(hessian.trace()) / n
                 damping = 4.0 * damping if damping > 0.0 else 1e-4 * scale
                 if damping > 1e12 * scale:
                     break
-        self._grams = (gram, spare)
-        self._last = y
-        covariance = _solve_pd(gram[:n, :n], self._eye)
-        error = position - goal
-        residual = math.sqrt(error.dot(error))
+        self._grams = ((gram, hessian, gradient), spare)
+        self._last, self._stacked = (y, y_list, position, jacobian), stacked
+        covariance = _solve_pd(hessian, eye)
+        # |f(y) - x*|: the root-frame error, still in the stack if y was linearized last.
+        residual = math.hypot(*(raw_error if stacked else position - goal).tolist())
         position = position - self._translation if self._rotation is None \
             else self._rotation.T @ (position - self._translation)
         return IkSolution(joints=y.copy(), covariance=0.5 * (covariance + covariance.T),

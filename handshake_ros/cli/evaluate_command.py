@@ -1,0 +1,105 @@
+"""`handshake evaluate`: closed loop on held-out partners, per robot and method."""
+import json
+import logging
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from handshake_ros.control.reaching_controller import ControllerSettings, METHODS
+from handshake_ros.core.promp import ProMP
+from handshake_ros.dataset.episode_store import load_episodes
+from handshake_ros.dataset.subject_split import split_by_performer
+from handshake_ros.evaluation.closed_loop import evaluate_method, robot_placement, run_episode
+from handshake_ros.evaluation.evaluation_plots import plot_interaction, plot_spatial
+from handshake_ros.learning.hand_predictor import load_predictor
+from handshake_ros.robots.robot_profile import available_profiles, load_profile
+from handshake_ros.share_files import default_model_dir, PREDICTOR_FILE, PROMP_FILE
+
+
+def add_parser(sub):
+    parser = sub.add_parser(
+        'evaluate', help='closed-loop evaluation on held-out partners with the fake robot',
+        description='Replay held-out episodes (the test performers of `handshake train`): '
+                    'the initiator is the human partner, the robot stands where the '
+                    'responder stood, the controller drives the pybullet robot. Writes '
+                    'DIR/evaluation.json (final error, arrival and onset delay, jerk, limit '
+                    'violations per robot and method, over reachable partner hands and '
+                    'over all) and plots per robot.')
+    parser.add_argument('--robot', action='append', metavar='NAME',
+                        help='robot profile (repeat for several; default: all shipped: '
+                             f'{", ".join(available_profiles())})')
+    parser.add_argument('--models', metavar='DIR', help='trained models (default: shipped)')
+    parser.add_argument('--data', required=True, metavar='FILE.npz',
+                        help='episodes from `handshake dataset`')
+    parser.add_argument('--out', required=True, metavar='DIR', help='output folder')
+    parser.add_argument('--methods', default=','.join(METHODS),
+                        help='comma-separated (default: %(default)s)')
+    parser.add_argument('--episodes', type=int, default=0, metavar='N',
+                        help='evaluate only the first N held-out episodes (default: all)')
+    parser.add_argument('--test-fraction', type=float, default=0.2,
+                        help='held-out share of performers, as in training (default: '
+                             '%(default)s)')
+    parser.add_argument('--seed', type=int, default=0,
+                        help='split seed, as in training (default: %(default)s)')
+    parser.add_argument('--quiet', action='store_true', help='no progress bar')
+    parser.set_defaults(run=run)
+
+
+def run(args):
+    methods = [m.strip() for m in args.methods.split(',') if m.strip()]
+    unknown = sorted(set(methods) - set(METHODS))
+    if unknown or not methods:
+        raise ValueError(f'--methods: unknown {unknown}; known: {", ".join(METHODS)}')
+    if args.episodes < 0:
+        raise ValueError(f'--episodes must be >= 0, got {args.episodes}')
+    models = Path(args.models) if args.models else default_model_dir()
+    promp = ProMP.load(models / PROMP_FILE)
+    predictor = load_predictor(models / PREDICTOR_FILE)
+    data = load_episodes(args.data)
+    _, test_idx = split_by_performer(data.performers, args.test_fraction, args.seed)
+    episodes = [data.episodes[i] for i in test_idx]
+    if args.episodes:
+        episodes = episodes[:args.episodes]
+    robots = [load_profile(name) for name in (args.robot or available_profiles())]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    settings = ControllerSettings()
+    logging.getLogger('handshake_ros.sim.fake_robot').setLevel(logging.ERROR)
+    result = {'data': str(args.data), 'models': str(models), 'episodes': len(episodes),
+              'settings': {k: getattr(settings, k) for k in settings.__dataclass_fields__},
+              'robots': {}}
+    total = len(robots) * len(methods) * len(episodes)
+    with tqdm(total=total, desc='evaluate', unit='run', disable=args.quiet) as bar:
+        for profile in robots:
+            kinematics = profile.kinematics()
+            placement = robot_placement(profile, kinematics, promp, episodes)
+            entry = {'placement_m': [round(float(v), 4) for v in placement]}
+            for method in methods:
+                runs = []
+                for episode in episodes:
+                    runs.append(run_episode(episode, method, profile, kinematics, promp,
+                                            predictor, placement, settings))
+                    bar.update()
+                entry[method] = evaluate_method(runs, settings.frame_period)
+                if method == methods[0]:
+                    shown = next((r for r in runs if r.reachable), runs[0])
+                    prior = promp.affine(np.diag(profile.sign), profile.offset,
+                                         dof_names=profile.joints)
+                    plot_interaction(out / f'interaction_{profile.name}.png', shown, prior,
+                                     settings.expected_duration, profile.name)
+                    plot_spatial(out / f'spatial_{profile.name}.png', runs, profile.name)
+            result['robots'][profile.name] = entry
+    (out / 'evaluation.json').write_text(json.dumps(result, indent=1) + '\n')
+    print(f'{"robot":<10} {"method":<14} {"reach":>5} {"final err m":>12} {"arrival s":>10} '
+          f'{"onset s":>8} {"violations":>10}')
+    for name, entry in result['robots'].items():
+        for method in methods:
+            m = entry[method]
+            if not m['episodes']:
+                print(f'{name:<10} {method:<14} {0:>5} (no reachable partner hand)')
+                continue
+            print(f'{name:<10} {method:<14} {m["episodes"]:>5} '
+                  f'{m["final_error_m"]["mean"]:>12.4f} {m["arrival_delay_s"]["mean"]:>10.3f} '
+                  f'{m["onset_delay_s"]["mean"]:>8.3f} {m["limit_violations"]:>10d}')
+    print(f'wrote {out / "evaluation.json"} and plots')

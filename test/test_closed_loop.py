@@ -1,0 +1,78 @@
+import json
+
+import numpy as np
+import pytest
+
+from handshake_ros.cli.main import main
+from handshake_ros.core.promp import ProMP
+from handshake_ros.dataset.build import build_dataset, skeleton_files
+from handshake_ros.dataset.extraction import ExtractionSettings
+from handshake_ros.evaluation.closed_loop import (evaluate_method, robot_placement, run_episode,
+                                                  run_metrics)
+from handshake_ros.learning.hand_predictor import load_predictor
+from handshake_ros.robots.robot_profile import load_profile
+from handshake_ros.share_files import default_model_dir, PREDICTOR_FILE, PROMP_FILE
+from handshake_ros.synth.corpus import SynthSettings, write_corpus
+
+
+@pytest.fixture(scope='module')
+def episodes(tmp_path_factory):
+    folder = tmp_path_factory.mktemp('loop')
+    write_corpus(folder, SynthSettings(count=10, seed=11, clean=True))
+    found, _ = build_dataset(skeleton_files(folder), ExtractionSettings())
+    return found
+
+
+@pytest.fixture(scope='module')
+def models():
+    folder = default_model_dir()
+    return ProMP.load(folder / PROMP_FILE), load_predictor(folder / PREDICTOR_FILE)
+
+
+@pytest.mark.parametrize('robot', ['pepper', 'elenoide', 'romeo'])
+def test_two_episodes_per_robot_meet_the_hand_within_limits(robot, episodes, models):
+    promp, predictor = models
+    profile = load_profile(robot)
+    kinematics = profile.kinematics()
+    placement = robot_placement(profile, kinematics, promp, episodes)
+    runs = []
+    for episode in episodes:
+        run = run_episode(episode, 'promp_lstm', profile, kinematics, promp, predictor,
+                          placement)
+        if run.reachable:
+            runs.append(run)
+        if len(runs) == 2:
+            break
+    assert len(runs) == 2
+    for run in runs:
+        assert run.violations == 0
+        assert np.all(run.commands >= profile.lower - 1e-9)
+        assert np.all(run.commands <= profile.upper + 1e-9)
+        # The hand meets the partner's (held) hand; how early it does so is what
+        # `handshake evaluate` reports as final_error_m and arrival_delay_s.
+        assert np.linalg.norm(run.end_effector[-1] - run.partner_hand[-1]) < 0.03
+        metrics = run_metrics(run, 1 / 30)
+        assert metrics['final_error_m'] < 0.1 and abs(metrics['arrival_delay_s']) < 0.5
+    summary = evaluate_method(runs, 1 / 30)
+    assert summary['episodes'] == 2 and summary['limit_violations'] == 0
+
+
+def test_evaluate_command_writes_report_and_plots(tmp_path, episodes):
+    from handshake_ros.dataset.episode_store import save_episodes
+    data = tmp_path / 'e.npz'
+    save_episodes(data, episodes, 30.0)
+    out = tmp_path / 'eval'
+    assert main(['evaluate', '--robot', 'pepper', '--data', str(data), '--out', str(out),
+                 '--episodes', '2', '--quiet']) == 0
+    report = json.loads((out / 'evaluation.json').read_text())
+    pepper = report['robots']['pepper']
+    for method in ('promp_lstm', 'promp_tracked', 'straight_line'):
+        block = pepper[method]['all_episodes']
+        assert block['episodes'] == 2
+        for key in ('final_error_m', 'arrival_delay_s', 'onset_delay_s', 'max_jerk'):
+            assert set(block[key]) == {'mean', 'std', 'median', 'p95'}
+        assert block['limit_violations'] == 0
+    for name in ('interaction_pepper.png', 'spatial_pepper.png'):
+        assert (out / name).stat().st_size > 0
+    assert main(['evaluate', '--data', str(data), '--out', str(out), '--methods',
+                 'teleport']) == 2

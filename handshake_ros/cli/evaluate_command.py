@@ -3,10 +3,10 @@ import json
 import logging
 from pathlib import Path
 
-import numpy as np
 from tqdm import tqdm
 
-from handshake_ros.control.reaching_controller import ControllerSettings, METHODS
+from handshake_ros.control.reaching_controller import (ControllerSettings, METHODS,
+                                                       robot_prior)
 from handshake_ros.core.promp import ProMP
 from handshake_ros.dataset.episode_store import load_episodes
 from handshake_ros.dataset.subject_split import split_by_performer
@@ -84,9 +84,8 @@ def run(args):
                 entry[method] = evaluate_method(runs, settings.frame_period)
                 if method == methods[0]:
                     shown = next((r for r in runs if r.reachable), runs[0])
-                    prior = promp.affine(np.diag(profile.sign), profile.offset,
-                                         dof_names=profile.joints)
-                    plot_interaction(out / f'interaction_{profile.name}.png', shown, prior,
+                    plot_interaction(out / f'interaction_{profile.name}.png', shown,
+                                     robot_prior(promp, profile),
                                      settings.expected_duration, profile.name)
                     plot_spatial(out / f'spatial_{profile.name}.png', runs, profile.name)
             result['robots'][profile.name] = entry

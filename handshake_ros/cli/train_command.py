@@ -84,9 +84,10 @@ def run(args):
     save_predictor(result.model, out / PREDICTOR_FILE)
     errors = evaluate(result.model, train, test)
 
-    fit_demos = arm_demos([episodes[i] for i in fit_idx], args.promp_people)
-    validation_demos = arm_demos([episodes[i] for i in val_idx], args.promp_people)
-    demos = arm_demos(episodes, args.promp_people)
+    per_episode = [arm_demos([e], args.promp_people) for e in episodes]
+    fit_demos = [d for i in fit_idx for d in per_episode[i]]
+    validation_demos = [d for i in val_idx for d in per_episode[i]]
+    demos = [d for demo_list in per_episode for d in demo_list]
     promp, basis_name, rmse, candidates = compare_bases(fit_demos, validation_demos, demos,
                                                         args.basis, ANGLE_NAMES)
     promp.save(out / PROMP_FILE)

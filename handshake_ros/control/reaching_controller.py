@@ -158,9 +158,8 @@ class ReachingController(_ControllerBase):
             raise ValueError(f'ProMP has {promp.dof} DoF, robot {profile.name} '
                              f'{len(profile.joints)}')
         self.method = method
-        #: The learnt prior in robot joints (exact affine map of the canonical ProMP).
-        self.prior = promp.affine(np.diag(profile.sign), profile.offset,
-                                  dof_names=profile.joints)
+        self.prior = robot_prior(promp, profile)
+        self._start_hand = None
         self._goal_mean, self._goal_cov = self.prior.marginal(1.0)
 
     def reset(self):
@@ -171,7 +170,7 @@ class ReachingController(_ControllerBase):
         s = self.settings
         if self.method == 'promp_tracked':
             predicted = None
-        if getattr(self, '_start_hand', None) is None:
+        if self._start_hand is None:
             self._start_hand = tracked.copy()
         target = blend_target(predicted, tracked, elapsed, s.alpha, s.tau)
         solution = self.ik.solve(target, s.target_variance, self._goal_mean, self._goal_cov)
@@ -215,6 +214,11 @@ class StraightLineController(_ControllerBase):
                             * np.arange(1, s.horizon + 1), 1.0)
         plan = self._start + phases[:, None] * (solution.joints - self._start)
         return self._command(time, plan, state, phase, tracked, True)
+
+
+def robot_prior(promp, profile):
+    """The learnt canonical ProMP in the robot's joints (an exact affine map)."""
+    return promp.affine(np.diag(profile.sign), profile.offset, dof_names=profile.joints)
 
 
 def make_controller(method, profile, promp, kinematics, settings=ControllerSettings()):

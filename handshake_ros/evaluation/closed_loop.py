@@ -117,11 +117,12 @@ def run_episode(episode, method, profile, kinematics, promp, predictor_model, pl
             over = np.abs(command.positions - state) > profile.max_velocity * period + 1e-9
             violations += int(over.any())
             robot.step(period)
+            measured = robot.joint_state()[0]
             log['hand'].append(tracked)
             log['predicted'].append(predicted)
             log['target'].append(command.target)
-            log['ee'].append(kinematics.forward(robot.joint_state()[0]))
-            log['q'].append(robot.joint_state()[0])
+            log['ee'].append(kinematics.forward(measured))
+            log['q'].append(measured)
             log['cmd'].append(command.positions)
         corrections = robot.speed_corrections
     return EpisodeRun(source=episode.source, method=method,

@@ -524,3 +524,9 @@ def test_benchmark_reports_every_case():
                            'mean_trajectory_100'}
     for case in result.values():
         assert 0.0 < case['p50_us'] <= case['p99_us']
+
+
+def test_mean_alone_matches_the_marginal_mean(promp):
+    phases = np.linspace(0.0, 1.0, 7)
+    np.testing.assert_allclose(promp.mean(phases), promp.marginal(phases)[0], atol=1e-12)
+    np.testing.assert_allclose(promp.mean(0.3), promp.marginal(0.3)[0], atol=1e-12)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from handshake_ros.control.motion_onset import MotionOnsetDetector
+from handshake_ros.control.time_scaling import horizon_phases
 from handshake_ros.control.target_blending import (blend_target, DEFAULT_ALPHA_S,
                                                    DEFAULT_TAU_S)
 from handshake_ros.core.min_jerk import min_jerk
@@ -51,6 +52,10 @@ class ControllerSettings:
     #: Before an onset (after an interaction, say) the arm goes back to the profile's
     #: rest posture at this fraction of its velocity limits; 0 holds it where it is.
     rest_return_speed: float = 0.25
+    #: Time the rest of the reach within the velocity limits, so that a robot too slow
+    #: for the nominal timing somewhere makes up for it beforehand
+    #: (control/time_scaling.py); False keeps the nominal timing.
+    velocity_timing: bool = True
 
     def __post_init__(self):
         for name in ('expected_duration', 'tau', 'frame_period', 'state_variance',
@@ -205,9 +210,14 @@ class ReachingController(_ControllerBase):
             # would hold the arm where it is; the velocity clamp keeps the rest smooth.
             observations.append((phase, state, s.state_variance))
         posterior = self.prior.condition_many(observations)
-        phases = np.minimum(phase + s.frame_period / s.expected_duration
-                            * np.arange(1, s.horizon + 1), 1.0)
-        plan, _ = posterior.marginal(phases)
+        rate = 1.0 / s.expected_duration
+        if s.velocity_timing:
+            phases = horizon_phases(posterior.mean, phase, rate, self.profile.max_velocity,
+                                    s.frame_period, s.horizon)
+        else:
+            phases = np.minimum(phase + rate * s.frame_period * np.arange(1, s.horizon + 1),
+                                1.0)
+        plan = posterior.mean(phases)
         return self._command(time, plan, state, phase, target, True)
 
 

@@ -426,6 +426,11 @@ class ProMP:
             return mean[0], cov[0]
         return mean, cov
 
+    def mean(self, phase):
+        """Mean of y(phase) alone, (D,) or (N, D): the cheap part of `marginal`."""
+        mean = self.basis(phase) @ self.mean_w.reshape(self.dof, self.basis.count).T + self.offset
+        return mean[0] if np.ndim(phase) == 0 else mean
+
     def mean_trajectory(self, steps=100):
         """(steps, D) mean on linspace(0, 1, steps)."""
         phi = _grid_basis(self.basis, steps)

@@ -22,9 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from handshake_ros.control.motion_onset import MotionOnsetDetector
-from handshake_ros.control.time_scaling import horizon_phases
 from handshake_ros.control.target_blending import (blend_target, DEFAULT_ALPHA_S,
                                                    DEFAULT_TAU_S)
+from handshake_ros.control.time_scaling import horizon_phases
 from handshake_ros.core.min_jerk import min_jerk
 from handshake_ros.robots.task_space_ik import TaskSpaceIk
 

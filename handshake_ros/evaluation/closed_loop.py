@@ -76,6 +76,12 @@ def robot_placement(profile, kinematics, promp, episodes):
     return human_goal - robot_goal
 
 
+def responder_onset_delays(episodes, fps):
+    """How long (s) after the initiator each human responder started to reach, both
+    onsets found by the dataset's rule: the human reference for the robot's onset."""
+    return np.array([(e.person_onset_frames[1] - e.onset_frame) / fps for e in episodes])
+
+
 def is_reachable(kinematics, profile, point, tolerance=REACH_TOLERANCE):
     """Whether some posture within the profile's limits puts the hand at `point`."""
     ik = TaskSpaceIk(kinematics, reach_tolerance=tolerance)

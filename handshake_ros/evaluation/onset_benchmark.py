@@ -14,7 +14,10 @@ sway, then reaches; the hand goes through the Kinect noise model. Per detector s
 
 A bound puts the delays in proportion: a test that knew the rest position, the onset
 and the whole noise-free path would still need the matched-filter signal-to-noise
-ratio of the reach to reach BOUND_Z before firing at a comparable false-start rate.
+ratio of the reach to reach BOUND_Z before firing at a comparable false-start rate;
+the same bound is given for the whole skeleton. A human reference comes last: how long
+after the initiator's onset the hands of the initiator and of the human responder have
+moved as far as the evaluation asks of the robot's hand to count it as started.
 `--episodes FILE` measures the reaches of held-out episodes (the split of `handshake
 train`) instead, each after a synthetic resting stretch at its first hand position.
 Runs in well under a minute: `python -m handshake_ros.evaluation.onset_benchmark`.
@@ -26,10 +29,12 @@ import dataclasses
 import numpy as np
 
 from handshake_ros.control.motion_onset import MotionOnsetDetector
-from handshake_ros.core.kinect_joints import KINECT, NUM_KINECT_JOINTS, UPPER
+from handshake_ros.core.kinect_joints import (KINECT, NUM_KINECT_JOINTS, UPPER,
+                                              UPPER_BODY_INDICES)
+from handshake_ros.evaluation.closed_loop import responder_onset_delays, START_RADIUS
 from handshake_ros.synth.anthropometry import sample_person
 from handshake_ros.synth.handshake_scene import FPS, sample_scene, simulate_person
-from handshake_ros.synth.kinect_sensor import sense
+from handshake_ros.synth.kinect_sensor import joint_noise_sigma, sense
 
 REST_FRAMES = 90          # 3 s of a resting hand
 #: One-sided z of a false start per test at 0.1 % per 3 s (about 90 tests).
@@ -87,6 +92,7 @@ class HandTrack:
     noisy: np.ndarray           # (T, 3) what the detector sees
     clean: np.ndarray = None    # (T, 3) noise-free, where known
     onset: int = None           # first frame of the reach (None: the hand rests)
+    body: np.ndarray = None     # (T, 25, 3) the whole noise-free body, where known
 
 
 def _person_scene(rng):
@@ -95,12 +101,13 @@ def _person_scene(rng):
 
 
 def _sensed_hand(rng, scene, frames):
-    """Noise-free and sensed right hand of the initiator over the first `frames` frames
-    (world frame: the sensor noise is isotropic, the camera does not matter)."""
+    """Noise-free and sensed right hand and the noise-free body of the initiator over the
+    first `frames` frames (world frame: the sensor noise is isotropic, the camera does
+    not matter)."""
     world, gripping = simulate_person(scene.initiator, scene)
     sensed = sense(rng, world[:frames], gripping[:frames], body_id=1)
     hand = KINECT['HandRight']
-    return world[:frames, hand], sensed.xyz[:, hand]
+    return world[:frames, hand], sensed.xyz[:, hand], world[:frames]
 
 
 def synthetic_reaches(count, seed):
@@ -109,8 +116,8 @@ def synthetic_reaches(count, seed):
     for i in range(count):
         rng = np.random.default_rng([seed, 1, i])
         scene = _person_scene(rng)
-        clean, noisy = _sensed_hand(rng, scene, scene.contact + 1)
-        tracks.append(HandTrack(noisy, clean, scene.initiator.onset))
+        clean, noisy, body = _sensed_hand(rng, scene, scene.contact + 1)
+        tracks.append(HandTrack(noisy, clean, scene.initiator.onset, body))
     return tracks
 
 
@@ -129,7 +136,7 @@ def synthetic_rests(count, seed, frames=REST_FRAMES):
         scene = dataclasses.replace(scene, initiator=later(scene.initiator),
                                     responder=later(scene.responder),
                                     contact=scene.contact + shift, frames=scene.frames + shift)
-        clean, noisy = _sensed_hand(rng, scene, frames)
+        clean, noisy, _ = _sensed_hand(rng, scene, frames)
         tracks.append(HandTrack(noisy, clean))
     return tracks
 
@@ -151,6 +158,23 @@ def held_out_reaches(path, seed=0, lead_in=30, test_fraction=0.2):
         tracks.append(HandTrack(np.concatenate([rest.xyz[:, KINECT['HandRight']], hand]),
                                 onset=lead_in))
     return tracks
+
+
+def human_start_delays(count, seed):
+    """Seconds from the initiator's onset until a hand has moved START_RADIUS (the
+    evaluation's rule for the robot's start), for the initiator's own hand and for the
+    human responder's, on noise-free synthetic scenes: (initiator (N,), responder (N,))."""
+    delays = []
+    for i in range(count):
+        rng = np.random.default_rng([seed, 1, i])
+        scene = _person_scene(rng)
+        onset, row = scene.initiator.onset, []
+        for plan in scene.people:
+            hand = simulate_person(plan, scene)[0][onset:, KINECT['HandRight']]
+            moved = np.flatnonzero(np.linalg.norm(hand - hand[0], axis=1) > START_RADIUS)
+            row.append((moved[0] if len(moved) else len(hand)) / FPS)
+        delays.append(row)
+    return tuple(np.array(delays).T)
 
 
 def fire(detector, hand, start=0):
@@ -196,16 +220,25 @@ def measure(make, reaches, rests, robustness):
             'missed': missed, 'false_starts': shares}
 
 
-def clairvoyant_frames(track, z=BOUND_Z):
+def clairvoyant_frames(track, joints=None, z=BOUND_Z):
     """Frames after the onset until the noise-free displacement's matched-filter SNR
-    under the AR(1) sensor noise reaches z (a lower bound on any detector's delay)."""
-    path = track.clean[track.onset:] - track.clean[track.onset]
+    under the AR(1) sensor noise reaches z (a lower bound on any detector's delay).
+
+    joints: Kinect joint indices whose motion the test may use, each with the sensor
+    model's own noise (independent between joints, as modelled: on a real Kinect the
+    joints of one hand share much of their error, so the bound is then optimistic);
+    None is the right hand alone."""
+    if joints is None:
+        paths, sigmas = track.clean[:, None], np.array([NOISE_SIGMA])
+    else:
+        paths, sigmas = track.body[:, list(joints)], joint_noise_sigma()[list(joints)]
+    path = (paths[track.onset:] - paths[track.onset]) / sigmas[None, :, None]
     index = np.arange(len(path))
     precision = np.linalg.inv(NOISE_CORRELATION ** np.abs(index[:, None] - index[None, :]))
     for k in range(1, len(path)):
         segment = path[:k + 1]
-        snr2 = np.einsum('ia,ij,ja->', segment, precision[:k + 1, :k + 1], segment)
-        if snr2 >= (z * NOISE_SIGMA) ** 2:
+        snr2 = np.einsum('iwa,ij,jwa->', segment, precision[:k + 1, :k + 1], segment)
+        if snr2 >= z ** 2:
             return k
     return len(path)
 
@@ -280,6 +313,25 @@ def main(argv=None):
               f'the onset the hand has moved median {1000 * np.median(moved[0]):.0f} / '
               f'{1000 * np.median(moved[1]):.0f} mm, the noise is {1000 * NOISE_SIGMA:.0f} mm '
               f'per frame and axis')
+        for label, joints in (('the 15 skeleton joints the nodes receive', UPPER_BODY_INDICES),
+                              ('all 25 Kinect joints', range(NUM_KINECT_JOINTS))):
+            frames = [clairvoyant_frames(t, joints) for t in known]
+            print(f'bound with {label} (noise independent between joints, as modelled): '
+                  f'mean {np.mean(frames):.1f}, median {np.median(frames):.0f} '
+                  f'({np.median(frames) / FPS:.3f} s), p95 {np.percentile(frames, 95):.0f} frames')
+    initiator, responder = human_start_delays(args.reaches, args.seed)
+    print(f'by the rule of the evaluation for the robot (its hand {100 * START_RADIUS:.0f} cm '
+          f'from where it was at the onset), noise-free: the hand of the initiator itself takes '
+          f'median {np.median(initiator):.3f} s, that of the human responder median '
+          f'{np.median(responder):.3f} s (mean {np.mean(responder):.3f}, p5 '
+          f'{np.percentile(responder, 5):.3f}) over {len(responder)} synthetic handshakes')
+    if args.episodes:
+        from handshake_ros.dataset.episode_store import load_episodes
+        data = load_episodes(args.episodes)
+        lags = responder_onset_delays(data.episodes, data.fps)
+        print(f'human responders of {args.episodes} start their reach median '
+              f'{np.median(lags):.3f} s, mean {np.mean(lags):.3f} s after the initiator '
+              f'(both onsets by the rule of the dataset)')
 
 
 if __name__ == '__main__':

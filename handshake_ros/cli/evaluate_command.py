@@ -11,7 +11,8 @@ from handshake_ros.control.reaching_controller import (ControllerSettings, METHO
 from handshake_ros.core.promp import ProMP
 from handshake_ros.dataset.episode_store import load_episodes
 from handshake_ros.dataset.subject_split import split_by_performer
-from handshake_ros.evaluation.closed_loop import evaluate_method, robot_placement, run_episode
+from handshake_ros.evaluation.closed_loop import (evaluate_method, responder_onset_delays,
+                                                  robot_placement, run_episode, summarise)
 from handshake_ros.evaluation.evaluation_plots import plot_interaction, plot_spatial
 from handshake_ros.learning.hand_predictor import load_predictor
 from handshake_ros.robots.robot_profile import available_profiles, load_profile
@@ -82,6 +83,10 @@ def run(args):
     logging.getLogger('handshake_ros.sim.fake_robot').setLevel(logging.ERROR)
     result = {'data': str(args.data), 'models': str(models), 'episodes': len(episodes),
               'settings': {k: getattr(settings, k) for k in settings.__dataclass_fields__},
+              # The people the robot stands in for: when they started after the partner,
+              # by the dataset's onset rule (the robot's start is its hand moving 1 cm).
+              'human_responder_onset_delay_s': summarise(
+                  responder_onset_delays(episodes, data.fps)),
               'robots': {}}
     total = len(robots) * len(methods) * len(episodes)
     with tqdm(total=total, desc='evaluate', unit='run', disable=args.quiet) as bar:

@@ -71,6 +71,14 @@ def _bench(bench):
     return lines
 
 
+def _human_onset(evaluation):
+    human = evaluation.get('human_responder_onset_delay_s')
+    if not human:
+        return ''
+    return (f' (human responders: {human["mean"]:.3f} s after the partner by the onset rule '
+            'of the dataset; see the onset benchmark below)')
+
+
 def _goals(evaluation, bench):
     """The issues' goals against what was measured, met or not."""
     robots = evaluation['robots']
@@ -86,8 +94,8 @@ def _goals(evaluation, bench):
          lstm('pepper', 'final_error_m') <= 0.01),
         ('Pepper arrival delay within 0.15 s', f'{lstm("pepper", "arrival_delay_s"):+.3f} s',
          abs(lstm('pepper', 'arrival_delay_s')) <= 0.15),
-        ('Pepper onset delay <= 0.15 s', f'{lstm("pepper", "onset_delay_s"):.3f} s',
-         lstm('pepper', 'onset_delay_s') <= 0.15),
+        ('Pepper onset delay <= 0.15 s', f'{lstm("pepper", "onset_delay_s"):.3f} s'
+         + _human_onset(evaluation), lstm('pepper', 'onset_delay_s') <= 0.15),
         ('no limit violations', str(sum(e[m]['all_episodes']['limit_violations']
                                         for e in robots.values() for m in METHODS if m in e)),
          all(e[m]['all_episodes']['limit_violations'] == 0

@@ -31,6 +31,7 @@ promp_conditioner:
     method: promp_lstm            # promp_lstm | promp_tracked | straight_line
     expected_duration_s: 1.0667   # 32 frames at 30 fps
     horizon: 5
+    velocity_timing: true         # slow robots advance the phase to arrive on time
 
 fake_robot:
   ros__parameters:

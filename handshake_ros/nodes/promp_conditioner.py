@@ -41,6 +41,9 @@ class PrompConditioner:
         shared.ALPHA, shared.TAU, shared.ONSET_DISTANCE,
         ParameterSpec('horizon', ControllerSettings.horizon, 'Future points per command.',
                       minimum=1, maximum=100),
+        ParameterSpec('velocity_timing', ControllerSettings.velocity_timing,
+                      'Advance the phase faster where the velocity limits would make the '
+                      'robot late (slow robots); false keeps the nominal timing.'),
         ParameterSpec('joint_state_timeout_s', 0.5, 'A joint state older than this is not '
                       'used.', minimum=0.01, maximum=10.0),
         *shared.INTERACTION, shared.WARN_PERIOD,
@@ -55,7 +58,8 @@ class PrompConditioner:
             expected_duration=port.parameter('expected_duration_s'),
             alpha=port.parameter('alpha_s'), tau=port.parameter('tau_s'),
             frame_period=period, horizon=port.parameter('horizon'),
-            onset_distance=port.parameter('onset_distance_m'))
+            onset_distance=port.parameter('onset_distance_m'),
+            velocity_timing=port.parameter('velocity_timing'))
         self.controller = make_controller(port.parameter('method'), self.profile,
                                           ProMP.load(f'{folder}/{PROMP_FILE}'),
                                           self.profile.kinematics(), settings)

@@ -5,12 +5,15 @@ Per frame (paper Sec. III-D, DESIGN.md section 7):
    the expected duration of a reach;
 2. the target blends the LSTM's predicted final hand into the tracked hand;
 3. task-space conditioning: the IK solution (prior-weighted, Pinocchio) for the target
-   at the final phase;
+   at the final phase; the prior is the ProMP's final posture times the postures the arm
+   can still get to in time (control/reachable_prior.py);
 4. from the learnt prior - never from last frame's posterior, so nothing accumulates -
    condition on the current joint state at the current phase and on the IK solution at
    the final phase;
-5. the command is the conditioned mean over a short horizon, clamped to the profile's
-   joint limits and to what its velocity limits allow from the current state.
+5. the command is the conditioned mean over a short horizon, timed so that a robot too
+   slow for the nominal timing makes up for it beforehand (control/time_scaling.py),
+   clamped to the profile's joint limits and to what its velocity limits allow from the
+   current state.
 Before an onset the arm goes back to its rest posture, slowly, so that after one
 handshake it is ready for the next.
 Baselines share the interface: `method='promp_tracked'` ignores the prediction,
@@ -22,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from handshake_ros.control.motion_onset import MotionOnsetDetector
+from handshake_ros.control.reachable_prior import reachable_prior
 from handshake_ros.control.target_blending import (blend_target, DEFAULT_ALPHA_S,
                                                    DEFAULT_TAU_S)
 from handshake_ros.control.time_scaling import horizon_phases
@@ -56,6 +60,9 @@ class ControllerSettings:
     #: for the nominal timing somewhere makes up for it beforehand
     #: (control/time_scaling.py); False keeps the nominal timing.
     velocity_timing: bool = True
+    #: Multiply the IK's prior over the final posture by the postures the arm can get to
+    #: in the time left (control/reachable_prior.py); False uses the ProMP's alone.
+    reachable_prior: bool = True
 
     def __post_init__(self):
         for name in ('expected_duration', 'tau', 'frame_period', 'state_variance',
@@ -187,6 +194,7 @@ class ReachingController(_ControllerBase):
         self.prior = robot_prior(promp, profile)
         self._start_hand = None
         self._goal_mean, self._goal_cov = self.prior.marginal(1.0)
+        self._goal_precision = np.linalg.inv(self._goal_cov)
 
     def reset(self):
         super().reset()
@@ -199,10 +207,15 @@ class ReachingController(_ControllerBase):
         if self._start_hand is None:
             self._start_hand = tracked.copy()
         target = blend_target(predicted, tracked, elapsed, s.alpha, s.tau)
-        solution = self.ik.solve(target, s.target_variance, self._goal_mean, self._goal_cov)
         phase = min(elapsed / s.expected_duration, 1.0)
         if s.progress_phase and predicted is not None:
             phase = max(phase, progress_phase(self._start_hand, tracked, predicted))
+        goal_mean, goal_cov = self._goal_mean, self._goal_cov
+        if s.reachable_prior:
+            time_left = max((1.0 - phase) * s.expected_duration, s.frame_period)
+            goal_mean, goal_cov = reachable_prior(goal_mean, self._goal_precision, state,
+                                                  self.profile.max_velocity, time_left)
+        solution = self.ik.solve(target, s.target_variance, goal_mean, goal_cov)
         goal_cov = solution.covariance + s.goal_variance_floor * np.eye(len(state))
         observations = [(1.0, solution.joints, goal_cov)]
         if phase < 1.0:

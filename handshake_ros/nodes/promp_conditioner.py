@@ -44,6 +44,9 @@ class PrompConditioner:
         ParameterSpec('velocity_timing', ControllerSettings.velocity_timing,
                       'Advance the phase faster where the velocity limits would make the '
                       'robot late (slow robots); false keeps the nominal timing.'),
+        ParameterSpec('reachable_prior', ControllerSettings.reachable_prior,
+                      'Prefer final postures the arm can get to in the time left (slow '
+                      'robots); false uses the learnt final posture alone.'),
         ParameterSpec('joint_state_timeout_s', 0.5, 'A joint state older than this is not '
                       'used.', minimum=0.01, maximum=10.0),
         *shared.INTERACTION, shared.WARN_PERIOD,
@@ -59,7 +62,8 @@ class PrompConditioner:
             alpha=port.parameter('alpha_s'), tau=port.parameter('tau_s'),
             frame_period=period, horizon=port.parameter('horizon'),
             onset_distance=port.parameter('onset_distance_m'),
-            velocity_timing=port.parameter('velocity_timing'))
+            velocity_timing=port.parameter('velocity_timing'),
+            reachable_prior=port.parameter('reachable_prior'))
         self.controller = make_controller(port.parameter('method'), self.profile,
                                           ProMP.load(f'{folder}/{PROMP_FILE}'),
                                           self.profile.kinematics(), settings)

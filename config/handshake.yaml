@@ -18,7 +18,7 @@ skeleton_ingest:
   ros__parameters:
     input_topic: /skeleton/bodies
     input_type: pose_array        # pose_array (Kinect v2 / 15 joints) or marker_array (K4ABT)
-    base_frame: base_link
+    base_frame: ''                # '' = the robot profile's base_frame
     # Camera pose in the robot base frame (p_base = R(rpy) p_camera + xyz). Calibrate
     # it for your camera; `handshake replay` computes it from each NTU recording.
     camera_xyz: [0.0, 0.0, 0.0]

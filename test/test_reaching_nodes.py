@@ -123,3 +123,32 @@ def test_conditioner_refuses_joint_states_without_its_joints(graph):
                                                    np.zeros(0)), 'test')
     graph.run_until(0.0)
     assert node.drops.counts['joint_state_missing'] == 1
+
+
+def test_conditioner_drops_skeletons_and_predictions_in_another_frame(graph):
+    node = graph.add_node('promp_conditioner', {'robot': 'romeo'})   # base frame 'body'
+    commands = []
+    graph.subscribe('probe', topics.ARM_COMMAND, commands.append)
+    profile = load_profile('romeo')
+    person = standing_person(0.8)
+    graph.publish(topics.JOINT_STATES, JointStates(0.0, profile.joints, profile.rest,
+                                                   np.zeros(0)), 'test')
+    graph.publish(topics.SKELETON, Skeleton(0.0, 'base_link', person), 'test')
+    graph.publish(topics.PREDICTION, HandPoint(0.0, 'body', person[HAND]), 'test')
+    graph.publish(topics.SKELETON, Skeleton(1 / 30, 'body', person), 'test')
+    graph.publish(topics.PREDICTION, HandPoint(1 / 30, 'camera', person[HAND]), 'test')
+    graph.run_until(1 / 30)
+    assert commands == [] and node.drops.counts['wrong_frame'] == 2
+    assert any("'base_link'" in r.message and "'body'" in r.message for r in graph.logs
+               if r.level == 'warn')
+    graph.publish(topics.SKELETON, Skeleton(2 / 30, 'body', person), 'test')
+    graph.publish(topics.PREDICTION, HandPoint(2 / 30, 'body', person[HAND]), 'test')
+    graph.run_until(2 / 30)
+    assert len(commands) == 1
+
+
+def test_ingest_publishes_in_the_robot_profile_base_frame_by_default(graph):
+    ingest = graph.add_node('skeleton_ingest', {'robot': 'romeo'})
+    assert ingest.base_frame == 'body'
+    assert graph.add_node('skeleton_ingest', {'robot': 'romeo', 'base_frame': 'odom'},
+                          node_name='other').base_frame == 'odom'

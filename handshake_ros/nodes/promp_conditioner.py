@@ -94,7 +94,19 @@ class PrompConditioner:
             return
         self._state = (self.port.now(), positions)
 
+    def _in_base_frame(self, message, topic):
+        """Whether a message is in the robot's base frame (an empty frame_id is taken to
+        be); the targets would be wrong otherwise, so others are dropped."""
+        if message.frame_id and message.frame_id != self.profile.base_frame:
+            self.drops.drop('wrong_frame', f'{topic.name}: frame {message.frame_id!r}, '
+                            f'expected the base frame {self.profile.base_frame!r} of '
+                            f'{self.profile.name}')
+            return False
+        return True
+
     def _on_skeleton(self, skeleton):
+        if not self._in_base_frame(skeleton, topics.SKELETON):
+            return
         joints = skeleton_joints(skeleton, self.drops)
         if joints is None:
             return
@@ -102,6 +114,8 @@ class PrompConditioner:
         self._pair(skeleton.stamp)
 
     def _on_prediction(self, prediction):
+        if not self._in_base_frame(prediction, topics.PREDICTION):
+            return
         self._predictions[prediction.stamp] = np.asarray(prediction.point, dtype=float)
         self._pair(prediction.stamp)
 

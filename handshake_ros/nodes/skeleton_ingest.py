@@ -23,7 +23,9 @@ from handshake_ros.core import partner_selection as ps
 from handshake_ros.core.k4abt_joints import KINECT_V2_LEVEL_RPY, to_upper_body
 from handshake_ros.core.messages import Skeleton
 from handshake_ros.core.throttled_log import DropCounter
+from handshake_ros.nodes import shared_parameters as shared
 from handshake_ros.nodes import topics
+from handshake_ros.robots.robot_profile import load_profile
 from handshake_ros.runtimes.port import ParameterSpec
 
 WRONG_FRAME = 'wrong_frame'
@@ -58,8 +60,9 @@ class SkeletonIngest:
                       choices=('auto', 'message', 'proximity')),
         ParameterSpec('camera_frame', '', 'Frame the extrinsic below is for; a message in '
                       'another (non-empty) frame is dropped. Empty accepts any frame.'),
-        ParameterSpec('base_frame', 'base_link', 'Robot base frame (REP-103, z up) the '
-                      'skeleton is published in.'),
+        shared.ROBOT,
+        ParameterSpec('base_frame', '', 'Robot base frame (REP-103, z up) the skeleton is '
+                      "published in; empty takes the robot profile's base_frame."),
         ParameterSpec('camera_xyz', (0.0, 0.0, 0.0), 'Camera frame origin in the base '
                       'frame, m: p_base = R(rpy) p_camera + xyz.'),
         ParameterSpec('camera_rpy', tuple(KINECT_V2_LEVEL_RPY), 'Camera frame orientation '
@@ -92,7 +95,7 @@ class SkeletonIngest:
         None (the frame is dropped); default: the camera_xyz / camera_rpy parameters."""
         self.port = port
         parameter = port.parameter
-        self.base_frame = parameter('base_frame')
+        self.base_frame = parameter('base_frame') or load_profile(parameter('robot')).base_frame
         self.camera_frame = parameter('camera_frame')
         self.rotation = extrinsic_rotation(parameter('camera_rpy'))
         self.translation = np.asarray(parameter('camera_xyz'), dtype=float)

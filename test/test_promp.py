@@ -530,3 +530,16 @@ def test_mean_alone_matches_the_marginal_mean(promp):
     phases = np.linspace(0.0, 1.0, 7)
     np.testing.assert_allclose(promp.mean(phases), promp.marginal(phases)[0], atol=1e-12)
     np.testing.assert_allclose(promp.mean(0.3), promp.marginal(0.3)[0], atol=1e-12)
+
+
+@pytest.mark.parametrize('covs', [(1e-4, 1e-3), (np.full(4, 1e-4), np.eye(4) * 2e-3 + 1e-4)])
+def test_conditioned_mean_is_the_posterior_mean(promp, covs):
+    rng = np.random.default_rng(5)
+    observations = [(0.3, rng.normal(size=4), covs[0]), (1.0, rng.normal(size=4), covs[1])]
+    phases = np.linspace(0.0, 1.0, 9)
+    mean = promp.conditioned_mean(observations)
+    np.testing.assert_allclose(mean(phases), promp.condition_many(observations).mean(phases),
+                               atol=1e-9)
+    np.testing.assert_allclose(mean(0.5), promp.condition_many(observations).mean(0.5),
+                               atol=1e-9)
+    np.testing.assert_allclose(promp.conditioned_mean([])(phases), promp.mean(phases))

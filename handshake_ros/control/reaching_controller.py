@@ -222,15 +222,16 @@ class ReachingController(_ControllerBase):
             # Once the reach is due the state is no longer observed: next to the goal it
             # would hold the arm where it is; the velocity clamp keeps the rest smooth.
             observations.append((phase, state, s.state_variance))
-        posterior = self.prior.condition_many(observations)
+        # The command follows the posterior mean; its covariance is not needed.
+        mean = self.prior.conditioned_mean(observations)
         rate = 1.0 / s.expected_duration
         if s.velocity_timing:
-            phases = horizon_phases(posterior.mean, phase, rate, self.profile.max_velocity,
+            phases = horizon_phases(mean, phase, rate, self.profile.max_velocity,
                                     s.frame_period, s.horizon)
         else:
             phases = np.minimum(phase + rate * s.frame_period * np.arange(1, s.horizon + 1),
                                 1.0)
-        plan = posterior.mean(phases)
+        plan = mean(phases)
         return self._command(time, plan, state, phase, target, True)
 
 

@@ -83,6 +83,18 @@ def _is_pd(matrix):
     return lapack.dpotrf(matrix)[1] == 0
 
 
+class PosteriorMean:
+    """y(phase)'s mean for weights `mean_w`: what `ProMP.conditioned_mean` returns."""
+
+    def __init__(self, basis, mean_w, offset):
+        self._basis, self._offset = basis, offset
+        self._weights = mean_w.reshape(len(offset), basis.count).T
+
+    def __call__(self, phase):
+        mean = self._basis(phase) @ self._weights + self._offset
+        return mean[0] if np.ndim(phase) == 0 else mean
+
+
 @dataclass(frozen=True)
 class RbfBasis:
     """Gaussian RBFs exp(-(z - c)^2 / (2 width)) with centres equally spaced on [0, 1].
@@ -471,6 +483,25 @@ class ProMP:
         Equivalent to conditioning on them one after the other (they are independent given
         the weights). No observation returns this (immutable) ProMP.
         """
+        stacked = self._observations(observations)
+        return self if stacked is None else self._kalman(*stacked)
+
+    def conditioned_mean(self, observations):
+        """The posterior mean of y(phase) given the observations of `condition_many`, as a
+        function of phase (scalar or (N,)): its mean alone, without the covariance update
+        that is most of its cost, for a controller that follows the mean."""
+        stacked = self._observations(observations)
+        if stacked is None:
+            return self.mean
+        cov_ht, innovation, residual = self._innovation(*stacked)
+        _, solved, info = lapack.dposv(innovation, residual)
+        if info != 0:
+            raise np.linalg.LinAlgError('innovation covariance is not positive definite')
+        return PosteriorMean(self.basis, self.mean_w + cov_ht @ solved, self.offset)
+
+    def _observations(self, observations):
+        """(phi (m, K), values (m, D), noise) of checked observations, None if there are
+        none; noise is R as in `_kalman`."""
         phases, values, blocks = [], [], []
         dof = self.dof
         for index, (phase, value, cov) in enumerate(observations):
@@ -484,7 +515,7 @@ class ProMP:
             values.append(value)
             blocks.append(_observation_cov(cov, dof, label))
         if not phases:
-            return self
+            return None
         count = len(blocks)
         diagonals = [np.broadcast_to(block, (dof,)) for block in blocks if np.ndim(block) < 2]
         if len(diagonals) == count:
@@ -495,7 +526,25 @@ class ProMP:
                 noise[index, :, index, :] = block if np.ndim(block) == 2 else np.diag(
                     np.broadcast_to(block, (dof,)))
             noise = noise.reshape(count * dof, count * dof)
-        return self._kalman(self.basis(np.stack(phases)), np.stack(values), noise)
+        return self.basis(np.stack(phases)), np.stack(values), noise
+
+    def _innovation(self, phi, values, noise):
+        """C H^T (dim, m D), S = H C H^T + R (m D, m D) and the residual y - offset - H mu
+        (m D,) of observations at basis rows phi (m, K); see `_kalman`."""
+        dof, count = self.dof, self.basis.count
+        dim, rows = dof * count, phi.shape[0] * dof
+        cov_ht = (self.cov_w.reshape(dim * dof, count) @ phi.T).reshape(
+            dim, dof, -1).transpose(0, 2, 1).reshape(dim, rows)
+        innovation = (phi @ cov_ht.reshape(dof, count, rows)).transpose(1, 0, 2).reshape(
+            rows, rows)
+        if np.ndim(noise) == 2:
+            innovation += noise
+            innovation.flat[::rows + 1] += OBSERVATION_FLOOR
+        else:
+            innovation.flat[::rows + 1] += noise + OBSERVATION_FLOOR
+        residual = (values - self.offset - phi @ self.mean_w.reshape(dof, count).T).reshape(
+            rows)
+        return cov_ht, innovation, residual
 
     def _kalman(self, phi, values, noise):
         """Kalman update of the weights for observations at phases with basis rows phi (m, K).
@@ -510,19 +559,7 @@ class ProMP:
         positive semi-definite under errors in K (they only add dK S dK^T). Observation rows
         are ordered (observation, dof); H is never formed.
         """
-        dof, count = self.dof, self.basis.count
-        dim, rows = dof * count, phi.shape[0] * dof
-        mean, cov = self.mean_w, self.cov_w
-        cov_ht = (cov.reshape(dim * dof, count) @ phi.T).reshape(dim, dof, -1).transpose(
-            0, 2, 1).reshape(dim, rows)
-        innovation = (phi @ cov_ht.reshape(dof, count, rows)).transpose(1, 0, 2).reshape(
-            rows, rows)
-        if np.ndim(noise) == 2:
-            innovation += noise
-            innovation.flat[::rows + 1] += OBSERVATION_FLOOR
-        else:
-            innovation.flat[::rows + 1] += noise + OBSERVATION_FLOOR
-        residual = (values - self.offset - phi @ mean.reshape(dof, count).T).reshape(rows)
+        cov_ht, innovation, residual = self._innovation(phi, values, noise)
         # Raw LAPACK Cholesky solve: a third of the cost of np.linalg.solve at this size.
         _, solved, info = lapack.dposv(innovation, cov_ht.T)
         if info != 0:
@@ -532,8 +569,8 @@ class ProMP:
         new = object.__new__(ProMP)
         # Skips __post_init__: the update preserves every invariant it checks, and
         # re-validating would cost more than the update itself on this per-frame path.
-        new.__dict__.update(self.__dict__, mean_w=_frozen(mean + gain @ residual),
-                            cov_w=_frozen(cov + (half + half.T)))
+        new.__dict__.update(self.__dict__, mean_w=_frozen(self.mean_w + gain @ residual),
+                            cov_w=_frozen(self.cov_w + (half + half.T)))
         return new
 
     def affine(self, scale, shift, dof_names=None):

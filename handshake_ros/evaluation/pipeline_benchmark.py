@@ -13,7 +13,8 @@ Three measurements on those frames, single-threaded:
   `ReachingController.step` (onset, blending, IK, conditioning, clamps), the arm
   following its commands exactly. One pass times the whole step per frame (`total`);
   a second, identical pass times the stages by wrapping the real functions (the LSTM
-  step, `blend_target`, `TaskSpaceIk.solve`, `ProMP.condition_many` + `marginal`), so
+  step, `blend_target`, `TaskSpaceIk.solve`, `ProMP.conditioned_mean` and the
+  evaluations of the mean it returns, the velocity-aware timing's included), so
   its wrappers do not inflate the total.
 - the reference: the same pipeline with the two parts the earlier public code did
   differently swapped in, the LSTM re-run in torch over the whole history of the
@@ -42,7 +43,7 @@ from handshake_ros.control import live_prediction, reaching_controller
 from handshake_ros.control.live_prediction import LivePrediction
 from handshake_ros.control.reaching_controller import ControllerSettings, ReachingController
 from handshake_ros.core.kinect_joints import UPPER
-from handshake_ros.core.promp import ProMP
+from handshake_ros.core.promp import PosteriorMean, ProMP
 from handshake_ros.dataset.build import skeleton_files
 from handshake_ros.learning.hand_predictor import OnlineHandPredictor
 from handshake_ros.nodes.simulation import (camera_overrides, merge_overrides,
@@ -282,8 +283,8 @@ def _stage_patches(clock, reference):
                ('blending', live_prediction, 'blend_target'),
                ('blending', reaching_controller, 'blend_target'),
                ('ik', ik_class, 'solve'),
-               ('conditioning', ProMP, 'condition_many'),
-               ('conditioning', ProMP, 'marginal'))
+               ('conditioning', ProMP, 'conditioned_mean'),
+               ('conditioning', PosteriorMean, '__call__'))
     return [mock.patch.object(owner, name, clock.wrap(stage, getattr(owner, name)))
             for stage, owner, name in targets]
 

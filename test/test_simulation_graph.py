@@ -37,6 +37,13 @@ def test_robot_chosen_only_by_parameter(recording, tmp_path):
     assert result['final_error_m'] < 0.03
 
 
+def test_a_robot_with_another_base_frame_gets_skeletons_in_it(recording):
+    # Romeo's base frame is 'body': ingest must publish in it for the conditioner to act.
+    result = replay_recording(recording, 'romeo', default_parameters_file())
+    assert result['robot'] == 'romeo'
+    assert result['final_error_m'] < 0.03
+
+
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_bag_of_the_same_recording_drives_the_robot_as_well(recording, tmp_path, storage):
     truth = recording_truth(recording, load_profile('pepper'))

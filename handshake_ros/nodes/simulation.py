@@ -67,7 +67,7 @@ def simulation_graph(source, robot='pepper', parameters=None, overrides=None, wi
     (over the parameters file, like a launch file's overrides)."""
     overrides = {name: dict(values) for name, values in (overrides or {}).items()}
     overrides.setdefault('skeleton_replay', {}).setdefault('input', str(source))
-    for name in ('promp_conditioner', 'fake_robot'):
+    for name in ('skeleton_ingest', 'promp_conditioner', 'fake_robot'):
         overrides.setdefault(name, {}).setdefault('robot', robot)
     graph = InProcessGraph(parameters, wire=wire, timings=timings)
     try:

@@ -3,7 +3,7 @@ import pytest
 
 from handshake_ros.control.reaching_controller import ControllerSettings, make_controller
 from handshake_ros.control.time_scaling import (horizon_phases, least_segment_times,
-                                                SEGMENTS, speedup)
+                                                MAX_SPEEDUP, SEGMENTS, speedup)
 from handshake_ros.core.min_jerk import min_jerk
 from handshake_ros.core.promp import ProMP
 from handshake_ros.robots.robot_profile import load_profile
@@ -40,7 +40,20 @@ def test_a_reach_too_far_for_the_limits_goes_as_fast_as_its_easiest_segment():
     least = least_segment_times(min_jerk_path(2.0)(grid), np.array([1.0]))
     assert least.sum() >= 1.0 / rate   # 2 rad at 1 rad/s cannot be done in 1 s
     widths = np.diff(grid)
-    assert speedup(widths, least, rate) == pytest.approx(np.max(widths / rate / least))
+    free = least < widths / rate
+    expected = min(np.max(widths[free] / rate / least[free]), MAX_SPEEDUP)
+    assert 1.0 < speedup(widths, least, rate) == pytest.approx(expected)
+
+
+def test_the_speedup_is_capped_even_where_the_arm_need_not_move():
+    widths = np.full(4, 0.25)
+    with np.errstate(all='raise'):
+        # Segment 0 needs no motion, the others cannot be done in time.
+        assert speedup(widths, np.array([0.0, 0.6, 0.6, 0.1]), 1.0) == MAX_SPEEDUP
+        # Just enough time: the factor that makes it grows without bound, capped.
+        assert speedup(widths, np.array([0.01, 0.49, 0.49, 0.01]), 1.0) == MAX_SPEEDUP
+    phases = horizon_phases(min_jerk_path(3.0), 0.0, 1.0, np.array([1.0]), 1 / 30, 5)
+    np.testing.assert_allclose(np.diff(phases), MAX_SPEEDUP / 30)
 
 
 def test_a_slow_robot_moves_sooner_and_still_within_its_limits():

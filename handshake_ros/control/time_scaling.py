@@ -7,7 +7,10 @@ part of the path (Elenoide's pneumatic joints, say) is held back there by the co
 clamp and arrives late. It can make that time up beforehand: the phase advances faster,
 by the one factor that makes the rest take the nominal time again once the segments the
 limits hold back are counted at their least time. If even that cannot make the
-partner's arrival, the phase advances as fast as the least limited segment allows.
+partner's arrival, the phase advances as fast as the least limited segment allows. The
+factor is at most MAX_SPEEDUP: near the limit of what can be made up, the factor grows
+without bound (the slow ends of the path would absorb it), and the plan would become a
+jump to the final posture instead of the learnt path.
 The command clamp then keeps every joint within its limits along the way. A robot that
 the nominal timing never limits keeps it exactly.
 
@@ -19,6 +22,8 @@ import numpy as np
 
 #: Path segments over the rest of the reach on which the timing is worked out.
 SEGMENTS = 24
+#: The phase never advances faster than this many times its nominal rate.
+MAX_SPEEDUP = 2.0
 
 
 def least_segment_times(path, max_velocity):
@@ -27,8 +32,8 @@ def least_segment_times(path, max_velocity):
 
 
 def speedup(widths, least_times, rate):
-    """Factor >= 1 on the phase rate for segments of phase `widths` (N,) whose least
-    times are `least_times` (N,); see the module docstring."""
+    """Factor in [1, MAX_SPEEDUP] on the phase rate for segments of phase `widths` (N,)
+    whose least times are `least_times` (N,); see the module docstring."""
     nominal = widths / rate
     if np.all(least_times <= nominal):
         return 1.0
@@ -37,7 +42,9 @@ def speedup(widths, least_times, rate):
         return 1.0
     budget = float(nominal.sum())
     if least_times.sum() >= budget:
-        return float(np.max(nominal[free] / least_times[free]))
+        # A segment the arm need not move on at all allows any pace: the cap.
+        fastest = nominal[free] / np.maximum(least_times[free], nominal[free] / MAX_SPEEDUP)
+        return float(min(np.max(fastest), MAX_SPEEDUP))
     # total(u) = sum(max(widths * u, least_times)), the rest's duration with u seconds
     # per unit phase, grows piecewise linearly in u: solve total(u) = budget.
     # From the first kink on (below it every segment is at its least time) it is
@@ -45,7 +52,7 @@ def speedup(widths, least_times, rate):
     candidates = np.unique(np.append(least_times[free] / widths[free], 1.0 / rate))
     totals = np.maximum(widths[None] * candidates[:, None], least_times[None]).sum(axis=1)
     seconds_per_phase = float(np.interp(budget, totals, candidates))
-    return 1.0 / (seconds_per_phase * rate)
+    return min(1.0 / (seconds_per_phase * rate), MAX_SPEEDUP)
 
 
 def horizon_phases(mean, phase, rate, max_velocity, period, steps):

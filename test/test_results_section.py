@@ -39,3 +39,18 @@ def test_missing_markers_or_files_give_clear_errors(tmp_path):
         replace_section('no markers here', 'x')
     with pytest.raises(FileNotFoundError, match='refresh_results'):
         results_markdown(tmp_path)
+
+
+def test_the_onset_reference_comes_from_the_onset_benchmark_when_there(tmp_path):
+    folder = tmp_path / 'results'
+    shutil.copytree(ROOT / 'results', folder)
+    (folder / 'onset_benchmark.json').unlink(missing_ok=True)
+    assert 'Motion onset' not in results_markdown(folder)
+    report = {'source': '3 synthetic reaches', 'start_rule_m': 0.01,
+              'bound_frames': {'hand': 8.0, 'skeleton_15': 5.0, 'kinect_25': 4.0},
+              'human_start_s': {'initiator': {'mean': 0.1234}, 'responder': {'mean': 0.4321}}}
+    (folder / 'onset_benchmark.json').write_text(json.dumps(report))
+    text = results_markdown(folder)
+    assert 'Motion onset' in text and '(0.133 s)' in text
+    goal = next(line for line in text.splitlines() if 'onset delay <= 0.15' in line)
+    assert '0.123 s' in goal and '0.432 s' in goal

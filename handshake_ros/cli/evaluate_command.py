@@ -77,6 +77,9 @@ def run(args):
     episodes = [data.episodes[i] for i in test_idx]
     if args.episodes:
         episodes = episodes[:args.episodes]
+    if not episodes:
+        raise ValueError(f'{args.data}: no held-out episodes to evaluate (test fraction '
+                         f'{args.test_fraction})')
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     settings = ControllerSettings()

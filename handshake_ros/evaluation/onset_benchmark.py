@@ -25,13 +25,16 @@ Runs in well under a minute: `python -m handshake_ros.evaluation.onset_benchmark
 import argparse
 from collections import deque
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 
 from handshake_ros.control.motion_onset import MotionOnsetDetector
 from handshake_ros.core.kinect_joints import (KINECT, NUM_KINECT_JOINTS, UPPER,
                                               UPPER_BODY_INDICES)
-from handshake_ros.evaluation.closed_loop import responder_onset_delays, START_RADIUS
+from handshake_ros.evaluation.closed_loop import (responder_onset_delays, START_RADIUS,
+                                                  summarise)
 from handshake_ros.synth.anthropometry import sample_person
 from handshake_ros.synth.handshake_scene import FPS, sample_scene, simulate_person
 from handshake_ros.synth.kinect_sensor import joint_noise_sigma, sense
@@ -230,6 +233,8 @@ def clairvoyant_frames(track, joints=None, z=BOUND_Z):
     None is the right hand alone."""
     if joints is None:
         paths, sigmas = track.clean[:, None], np.array([NOISE_SIGMA])
+    elif track.body is None:
+        raise ValueError('clairvoyant_frames: this track has no noise-free body')
     else:
         paths, sigmas = track.body[:, list(joints)], joint_noise_sigma()[list(joints)]
     path = (paths[track.onset:] - paths[track.onset]) / sigmas[None, :, None]
@@ -288,6 +293,8 @@ def main(argv=None):
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--episodes', metavar='FILE',
                         help='held-out episodes of this file instead of synthetic reaches')
+    parser.add_argument('--json', metavar='FILE',
+                        help='also write the bounds and the human reference to FILE')
     args = parser.parse_args(argv)
     rests = synthetic_rests(max(args.rests, args.robustness), args.seed)
     if args.episodes:
@@ -302,9 +309,11 @@ def main(argv=None):
           f'{FPS:.0f} fps, delays and onset errors in frames from the onset')
     for line in table(reaches, rests[:args.rests], rests[:args.robustness]):
         print(line)
+    report = {'reaches': len(reaches), 'source': source, 'bound_frames': {}}
     known = [t for t in reaches if t.clean is not None]
     if known:
         bound = [clairvoyant_frames(t) for t in known]
+        report['bound_frames']['hand'] = float(np.median(bound))
         moved = [[np.linalg.norm(t.clean[t.onset + k] - t.clean[t.onset]) for t in known]
                  for k in (4, 5)]
         print(f'bound: a test that knew the rest, the onset and the noise-free path would need '
@@ -313,9 +322,11 @@ def main(argv=None):
               f'the onset the hand has moved median {1000 * np.median(moved[0]):.0f} / '
               f'{1000 * np.median(moved[1]):.0f} mm, the noise is {1000 * NOISE_SIGMA:.0f} mm '
               f'per frame and axis')
-        for label, joints in (('the 15 skeleton joints the nodes receive', UPPER_BODY_INDICES),
-                              ('all 25 Kinect joints', range(NUM_KINECT_JOINTS))):
+        for key, label, joints in (
+                ('skeleton_15', 'the 15 skeleton joints the nodes receive', UPPER_BODY_INDICES),
+                ('kinect_25', 'all 25 Kinect joints', range(NUM_KINECT_JOINTS))):
             frames = [clairvoyant_frames(t, joints) for t in known]
+            report['bound_frames'][key] = float(np.median(frames))
             print(f'bound with {label} (noise independent between joints, as modelled): '
                   f'mean {np.mean(frames):.1f}, median {np.median(frames):.0f} '
                   f'({np.median(frames) / FPS:.3f} s), p95 {np.percentile(frames, 95):.0f} frames')
@@ -325,6 +336,9 @@ def main(argv=None):
           f'median {np.median(initiator):.3f} s, that of the human responder median '
           f'{np.median(responder):.3f} s (mean {np.mean(responder):.3f}, p5 '
           f'{np.percentile(responder, 5):.3f}) over {len(responder)} synthetic handshakes')
+    report['start_rule_m'] = START_RADIUS
+    report['human_start_s'] = {'initiator': summarise(initiator),
+                               'responder': summarise(responder)}
     if args.episodes:
         from handshake_ros.dataset.episode_store import load_episodes
         data = load_episodes(args.episodes)
@@ -332,6 +346,9 @@ def main(argv=None):
         print(f'human responders of {args.episodes} start their reach median '
               f'{np.median(lags):.3f} s, mean {np.mean(lags):.3f} s after the initiator '
               f'(both onsets by the rule of the dataset)')
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=1) + '\n', encoding='utf-8')
+        print(f'wrote {args.json}')
 
 
 if __name__ == '__main__':

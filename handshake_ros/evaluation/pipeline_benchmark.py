@@ -14,7 +14,8 @@ Three measurements on those frames, single-threaded:
   following its commands exactly. One pass times the whole step per frame (`total`);
   a second, identical pass times the stages by wrapping the real functions (the LSTM
   step, `blend_target`, `TaskSpaceIk.solve`, `ProMP.conditioned_mean` and the
-  evaluations of the mean it returns, the velocity-aware timing's included), so
+  evaluations of the mean it returns; the rest of the velocity-aware timing and of the
+  reachable prior counts as `other`), so
   its wrappers do not inflate the total.
 - the reference: the same pipeline with the two parts the earlier public code did
   differently swapped in, the LSTM re-run in torch over the whole history of the

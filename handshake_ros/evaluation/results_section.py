@@ -71,15 +71,17 @@ def _bench(bench):
     return lines
 
 
-def _human_onset(evaluation):
-    human = evaluation.get('human_responder_onset_delay_s')
-    if not human:
+def _human_onset(onset):
+    """The human reference for the onset goal, by the evaluation's own start rule."""
+    if not onset:
         return ''
-    return (f' (human responders: {human["mean"]:.3f} s after the partner by the onset rule '
-            'of the dataset; see the onset benchmark below)')
+    human = onset['human_start_s']
+    return (f' (by the same {100 * onset["start_rule_m"]:.0f} cm rule the partner\'s own hand '
+            f'takes {human["initiator"]["mean"]:.3f} s, the human responders '
+            f'{human["responder"]["mean"]:.3f} s)')
 
 
-def _goals(evaluation, bench):
+def _goals(evaluation, bench, onset=None):
     """The issues' goals against what was measured, met or not."""
     robots = evaluation['robots']
 
@@ -95,7 +97,7 @@ def _goals(evaluation, bench):
         ('Pepper arrival delay within 0.15 s', f'{lstm("pepper", "arrival_delay_s"):+.3f} s',
          abs(lstm('pepper', 'arrival_delay_s')) <= 0.15),
         ('Pepper onset delay <= 0.15 s', f'{lstm("pepper", "onset_delay_s"):.3f} s'
-         + _human_onset(evaluation), lstm('pepper', 'onset_delay_s') <= 0.15),
+         + _human_onset(onset), lstm('pepper', 'onset_delay_s') <= 0.15),
         ('no limit violations', str(sum(e[m]['all_episodes']['limit_violations']
                                         for e in robots.values() for m in METHODS if m in e)),
          all(e[m]['all_episodes']['limit_violations'] == 0
@@ -127,6 +129,26 @@ def _memory(folder):
             f'{memory["commands"]} commands (dropped: {memory["dropped"] or "none"}); '
             f'resident memory {memory["rss_at_baseline_mb"]:.1f} MB at frame '
             f'{memory["baseline_frame"]} and {memory["rss_at_end_mb"]:.1f} MB at the end.']
+
+
+def _onset(folder):
+    """The onset benchmark's paragraph and its report (None without the file)."""
+    path = Path(folder) / 'onset_benchmark.json'
+    if not path.is_file():
+        return [], None
+    onset = json.loads(path.read_text(encoding='utf-8'))
+    bound, human = onset['bound_frames'], onset['human_start_s']
+    return ['', '**Motion onset** (`python -m handshake_ros.evaluation.onset_benchmark '
+            f'--json results/onset_benchmark.json`, {onset["source"]}): no detector tells a '
+            'reach from the Kinect noise much sooner than a test that knows the rest, the '
+            'onset and the noise-free path, at the same false-start rate. That test needs a '
+            f'median of {bound["hand"]:.0f} frames on the hand, {bound["skeleton_15"]:.0f} on '
+            f'the 15 joints the nodes receive and {bound["kinect_25"]:.0f} on all 25 '
+            f'({bound["kinect_25"] / 30:.3f} s). By the evaluation\'s rule for the robot\'s '
+            f'start (its hand {100 * onset["start_rule_m"]:.0f} cm from where it was at the '
+            f'onset), the partner\'s own hand starts {human["initiator"]["mean"]:.3f} s after '
+            f'its onset and the human responders\' {human["responder"]["mean"]:.3f} s (means, '
+            'noise-free synthetic handshakes).'], onset
 
 
 def results_markdown(folder):
@@ -170,8 +192,10 @@ def results_markdown(folder):
             f'{bench["speedup_p50"]}× faster at p50.', '']
     out += _bench(bench)
     out += _memory(folder)
+    onset_lines, onset = _onset(folder)
+    out += onset_lines
     out += ['', '**Against the goals of the issues** (from the files above):', '']
-    out += _goals(evaluation, bench)
+    out += _goals(evaluation, bench, onset)
     out += ['', END]
     return '\n'.join(out)
 

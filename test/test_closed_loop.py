@@ -95,3 +95,16 @@ def test_fit_placement_prints_the_fitted_base_position(tmp_path, episodes, model
     fitted = robot_placement(profile, profile.kinematics(), promp,
                              [loaded.episodes[i] for i in train])
     np.testing.assert_allclose(printed, np.round(fitted, 2))
+
+
+def test_evaluate_settings_for_ablations_are_parsed_by_type_and_checked():
+    from handshake_ros.cli.evaluate_command import controller_settings
+    settings = controller_settings(['velocity_timing=false', 'horizon=3',
+                                    'expected_duration=1.2', 'reachable_prior=True'])
+    assert settings.velocity_timing is False and settings.reachable_prior is True
+    assert settings.horizon == 3 and settings.expected_duration == 1.2
+    for bad, message in (('speed=2', 'NAME one of'), ('horizon=1.5', 'must be an integer'),
+                         ('velocity_timing=0', 'true or false'), ('horizon', 'NAME=VALUE'),
+                         ('horizon=0', 'horizon must be >= 1')):
+        with pytest.raises(ValueError, match=message):
+            controller_settings([bad])

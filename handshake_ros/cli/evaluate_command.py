@@ -48,8 +48,37 @@ def add_parser(sub):
     parser.add_argument('--fit-placement', action='store_true',
                         help="print each robot's placement fitted on the training split "
                              "(for the profiles' placement.base_xyz) and exit")
+    parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                        dest='settings',
+                        help='a controller setting for an ablation, e.g. velocity_timing=false '
+                             'or expected_duration=1.2 (repeatable; names: '
+                             f'{", ".join(ControllerSettings.__dataclass_fields__)})')
     parser.add_argument('--quiet', action='store_true', help='no progress bar')
     parser.set_defaults(run=run)
+
+
+def controller_settings(assignments):
+    """ControllerSettings with `NAME=VALUE` assignments (bool, int or float by field)."""
+    fields = ControllerSettings.__dataclass_fields__
+    values = {}
+    for assignment in assignments:
+        name, sep, text = assignment.partition('=')
+        name, text = name.strip(), text.strip()
+        if not sep or name not in fields:
+            raise ValueError(f'--set {assignment!r}: expected NAME=VALUE with NAME one of '
+                             f'{", ".join(fields)}')
+        kind = type(fields[name].default)
+        if kind is bool:
+            if text.lower() not in ('true', 'false'):
+                raise ValueError(f'--set {assignment!r}: {name} is true or false')
+            values[name] = text.lower() == 'true'
+            continue
+        try:
+            values[name] = kind(text)
+        except ValueError:
+            what = 'an integer' if kind is int else 'a number'
+            raise ValueError(f'--set {assignment!r}: {name} must be {what}') from None
+    return ControllerSettings(**values)
 
 
 def run(args):
@@ -82,7 +111,7 @@ def run(args):
                          f'{args.test_fraction})')
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    settings = ControllerSettings()
+    settings = controller_settings(args.settings)
     logging.getLogger('handshake_ros.sim.fake_robot').setLevel(logging.ERROR)
     result = {'data': str(args.data), 'models': str(models), 'episodes': len(episodes),
               'settings': {k: getattr(settings, k) for k in settings.__dataclass_fields__},

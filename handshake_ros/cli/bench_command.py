@@ -257,6 +257,7 @@ def run(args):
             1),
         'speedup_ik_vs_lbfgsb_p50': ik['ik_speedup_p50'],
         'ik_mean_iterations': ik['ik_mean_iterations'],
+        'ik_p99_iterations': ik['ik_p99_iterations'],
         'section_seconds': seconds,
     }
     _report(result)
@@ -306,5 +307,6 @@ def _report(result):
               f'({training["epochs"]} epochs) {training["predictor_train_seconds"]} s')
     print(f'online numpy LSTM step vs re-running torch over the history: '
           f'{result["speedup_lstm_step_vs_rerun_p50"]}x faster at p50')
-    print(f'task-space IK (Pepper, {result["ik_mean_iterations"]} iterations per solve) vs '
-          f'the earlier L-BFGS-B: {result["speedup_ik_vs_lbfgsb_p50"]}x faster at p50')
+    print(f'task-space IK (Pepper, {result["ik_mean_iterations"]} iterations per solve, '
+          f'p99 {result["ik_p99_iterations"]:.0f}) vs the earlier L-BFGS-B: '
+          f'{result["speedup_ik_vs_lbfgsb_p50"]}x faster at p50')

@@ -107,6 +107,10 @@ def _goals(evaluation, bench, onset=None):
             error = lstm(robot, 'final_error_m')
             checks.append((f'{robot} final error <= 0.02 m (same models, no retraining)',
                            f'{error:.4f} m', error <= 0.02))
+    ik = bench['stages'].get('ik_solve_pepper')
+    if ik:
+        checks.append(('IK solve p99 < 150 µs (Pepper, `ik_solve_pepper`)',
+                       f'{ik["p99_us"]:.1f} µs', ik['p99_us'] < 150))
     checks += [
         ('whole step p99 <= 1 ms', f'{bench["total"]["p99_us"] / 1000:.3f} ms',
          bench['total']['p99_us'] <= 1000),

@@ -105,7 +105,8 @@ def benchmark_ik(profile_name='pepper', frames=2000, seed=0, prior='fixed'):
     theirs = time_call(reference, reference_frames, warmup=WARMUP)
     return {'ik_solve': ours, 'ik_reference_lbfgsb': theirs,
             'ik_speedup_p50': round(theirs['p50_us'] / ours['p50_us'], 1),
-            'ik_mean_iterations': round(float(np.mean(iterations[WARMUP:])), 2)}
+            'ik_mean_iterations': round(float(np.mean(iterations[WARMUP:])), 2),
+            'ik_p99_iterations': float(np.percentile(iterations[WARMUP:], 99))}
 
 
 def main():

@@ -7,12 +7,13 @@ part of the path (Elenoide's pneumatic joints, say) is held back there by the co
 clamp and arrives late. It can make that time up beforehand: the phase advances faster,
 by the one factor that makes the rest take the nominal time again once the segments the
 limits hold back are counted at their least time. If even that cannot make the
-partner's arrival, the phase advances as fast as the least limited segment allows. The
-factor is at most MAX_SPEEDUP: near the limit of what can be made up, the factor grows
-without bound (the slow ends of the path would absorb it), and the plan would become a
-jump to the final posture instead of the learnt path.
+partner's arrival, the phase advances as fast as the least limited segment allows.
 The command clamp then keeps every joint within its limits along the way. A robot that
 the nominal timing never limits keeps it exactly.
+
+The factor is at most MAX_SPEEDUP: near the limit of what can be made up it grows
+without bound (the slow ends of the path would absorb it), and the plan would become a
+jump to the final posture instead of the learnt path.
 
 This speeds the plan up, never slows it: following the path in lockstep at the pace of
 its slowest joint would hold back joints the clamp lets run ahead (measured: the

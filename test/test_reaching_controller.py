@@ -85,24 +85,34 @@ def test_each_frame_starts_from_the_learnt_prior(pepper):
     assert again.positions == pytest.approx(first.positions, abs=1e-6)
 
 
-def test_random_and_bad_inputs_never_produce_unsafe_commands(pepper):
-    profile, kinematics, promp = pepper
+@pytest.mark.parametrize('robot', ['pepper', 'elenoide'])   # fast and slow joints
+def test_random_and_bad_inputs_never_produce_unsafe_commands(pepper, robot):
+    profile = load_profile(robot)
+    kinematics, promp = profile.kinematics(), pepper[2]
     rng = np.random.default_rng(1)
+    reached = 0
     for method in METHODS:
         controller = make_controller(method, profile, promp, kinematics)
         state = profile.rest.copy()
-        for k in range(120):
-            tracked = rng.normal(0, 0.5, 3)
+        hand = rng.normal(0, 0.3, 3)
+        for k in range(240):
+            # A wandering hand (it starts reaches), jumps, bad frames, wild predictions.
+            hand = hand + rng.normal(0, 0.015, 3)
+            if rng.random() < 0.03:
+                hand = rng.normal(0, 0.5, 3)
+            tracked = hand if rng.random() > 0.1 else np.array([np.nan, 0.0, np.inf])
             predicted = rng.normal(0, 0.5, 3) if rng.random() < 0.8 else None
-            if rng.random() < 0.1:
-                tracked = np.array([np.nan, 0.0, np.inf])
+            if rng.random() < 0.02:
+                controller.reset()
             command = controller.step(k / 30, predicted, tracked, state)
+            reached += command.reaching
             assert np.isfinite(command.horizon).all()
             assert np.all(command.horizon >= profile.lower - 1e-12)
             assert np.all(command.horizon <= profile.upper + 1e-12)
             steps = np.diff(np.vstack([state, command.horizon]), axis=0)
             assert np.all(np.abs(steps) <= profile.max_velocity / 30 + 1e-9)
             state = command.positions
+    assert reached > 100   # most frames are reaching ones, not only the rest
     with pytest.raises(ValueError, match='joint state'):
         controller.step(0.0, None, np.zeros(3), np.full(4, np.nan))
 

@@ -108,3 +108,27 @@ def test_evaluate_settings_for_ablations_are_parsed_by_type_and_checked():
                          ('horizon=0', 'horizon must be >= 1')):
         with pytest.raises(ValueError, match=message):
             controller_settings([bad])
+
+
+def test_a_known_onset_starts_the_robot_sooner_than_the_detector(episodes, models):
+    promp, predictor = models
+    profile = load_profile('pepper')
+    kinematics = profile.kinematics()
+    delays = {}
+    for known in (False, True):
+        run = run_episode(episodes[0], 'promp_lstm', profile, kinematics, promp, predictor,
+                          profile.placement, known_onset=known)
+        delays[known] = run_metrics(run, 1 / 30)['onset_delay_s']
+    # The detector needs several frames of motion; told the onset, the robot starts
+    # within the frames its hand takes to move START_RADIUS.
+    assert delays[True] < delays[False] - 0.1
+
+
+def test_known_onset_reports_the_onset_from_its_time_on():
+    from handshake_ros.control.motion_onset import KnownOnset
+    onset = KnownOnset(0.5)
+    assert onset.update(0.4, np.zeros(3)) is None and not onset.started
+    assert onset.update(0.5, np.zeros(3)) == 0.5 and onset.started
+    assert onset.update(0.9, np.ones(3)) == 0.5
+    onset.reset()
+    assert not onset.started and onset.update(0.6, np.zeros(3)) == 0.5

@@ -53,6 +53,9 @@ def add_parser(sub):
                         help='a controller setting for an ablation, e.g. velocity_timing=false '
                              'or expected_duration=1.2 (repeatable; names: '
                              f'{", ".join(ControllerSettings.__dataclass_fields__)})')
+    parser.add_argument('--known-onset', action='store_true',
+                        help="start each reach at the partner's onset instead of detecting "
+                             'it: how late the robot would start with a perfect detector')
     parser.add_argument('--quiet', action='store_true', help='no progress bar')
     parser.set_defaults(run=run)
 
@@ -115,6 +118,7 @@ def run(args):
     logging.getLogger('handshake_ros.sim.fake_robot').setLevel(logging.ERROR)
     result = {'data': str(args.data), 'models': str(models), 'episodes': len(episodes),
               'settings': {k: getattr(settings, k) for k in settings.__dataclass_fields__},
+              'known_onset': args.known_onset,
               # The people the robot stands in for: when they started after the partner,
               # by the dataset's onset rule (the robot's start is its hand moving 1 cm).
               'human_responder_onset_delay_s': summarise(
@@ -130,7 +134,8 @@ def run(args):
                 runs = []
                 for episode in episodes:
                     runs.append(run_episode(episode, method, profile, kinematics, promp,
-                                            predictor, placement, settings))
+                                            predictor, placement, settings,
+                                            known_onset=args.known_onset))
                     bar.update()
                 entry[method] = evaluate_method(runs, settings.frame_period)
                 if method == methods[0]:

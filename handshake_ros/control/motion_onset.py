@@ -157,3 +157,24 @@ class MotionOnsetDetector:
         self._times[:-1] = self._times[1:]
         self._times[-1] = time
         self._count = min(self._count + 1, self.window)
+
+
+class KnownOnset:
+    """An onset "detector" told the onset beforehand: `handshake evaluate --known-onset`
+    takes detection out of the loop, to show how late the robot would start with none."""
+
+    def __init__(self, onset_time):
+        self.known_time = float(onset_time)
+        self.reset()
+
+    def reset(self):
+        self.onset_time = None
+
+    @property
+    def started(self):
+        return self.onset_time is not None
+
+    def update(self, time, hand):
+        if self.onset_time is None and time >= self.known_time:
+            self.onset_time = self.known_time
+        return self.onset_time

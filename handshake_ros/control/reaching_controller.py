@@ -118,11 +118,11 @@ def _clamped_horizon(plan, current, profile, period):
 
 
 class _ControllerBase:
-    def __init__(self, profile, kinematics, settings):
+    def __init__(self, profile, kinematics, settings, onset=None):
         self.profile = profile
         self.settings = settings
         self.ik = TaskSpaceIk(kinematics, max_iterations=settings.ik_iterations)
-        self.onset = MotionOnsetDetector(distance=settings.onset_distance)
+        self.onset = onset or MotionOnsetDetector(distance=settings.onset_distance)
         self._last_command = None
 
     def reset(self):
@@ -182,8 +182,8 @@ class ReachingController(_ControllerBase):
     """ProMP reaching conditioned per frame (methods 'promp_lstm' and 'promp_tracked')."""
 
     def __init__(self, profile, promp, kinematics, settings=ControllerSettings(),
-                 method='promp_lstm'):
-        super().__init__(profile, kinematics, settings)
+                 method='promp_lstm', onset=None):
+        super().__init__(profile, kinematics, settings, onset)
         if method not in ('promp_lstm', 'promp_tracked'):
             raise ValueError(f'ReachingController method must be promp_lstm or promp_tracked, '
                              f'got {method!r}')
@@ -240,8 +240,8 @@ class StraightLineController(_ControllerBase):
 
     method = 'straight_line'
 
-    def __init__(self, profile, kinematics, settings=ControllerSettings()):
-        super().__init__(profile, kinematics, settings)
+    def __init__(self, profile, kinematics, settings=ControllerSettings(), onset=None):
+        super().__init__(profile, kinematics, settings, onset)
         self._start = None
 
     def reset(self):
@@ -266,10 +266,12 @@ def robot_prior(promp, profile):
     return promp.affine(np.diag(profile.sign), profile.offset, dof_names=profile.joints)
 
 
-def make_controller(method, profile, promp, kinematics, settings=ControllerSettings()):
-    """A controller by method name (see METHODS)."""
+def make_controller(method, profile, promp, kinematics, settings=ControllerSettings(),
+                    onset=None):
+    """A controller by method name (see METHODS); `onset` replaces its onset detector
+    (anything with update(time, hand) -> onset time or None, reset(), started)."""
     if method == 'straight_line':
-        return StraightLineController(profile, kinematics, settings)
+        return StraightLineController(profile, kinematics, settings, onset)
     if method in METHODS:
-        return ReachingController(profile, promp, kinematics, settings, method)
+        return ReachingController(profile, promp, kinematics, settings, method, onset)
     raise ValueError(f'unknown method {method!r}; known: {", ".join(METHODS)}')

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from handshake_ros.control.motion_onset import KnownOnset
 from handshake_ros.control.reaching_controller import ControllerSettings, make_controller
 from handshake_ros.core.body_frame import estimate_body_frame
 from handshake_ros.core.kinect_joints import UPPER
@@ -91,10 +92,13 @@ def is_reachable(kinematics, profile, point, tolerance=REACH_TOLERANCE):
 
 
 def run_episode(episode, method, profile, kinematics, promp, predictor_model, placement,
-                settings=ControllerSettings(), hold_frames=HOLD_FRAMES):
-    """Replay one episode against a fresh fake robot; returns an EpisodeRun."""
+                settings=ControllerSettings(), hold_frames=HOLD_FRAMES, known_onset=False):
+    """Replay one episode against a fresh fake robot; returns an EpisodeRun. With
+    `known_onset` the reach starts at the partner's onset (the episode's first frame)
+    instead of when the detector finds it."""
     geometry = EpisodeGeometry(episode)
-    controller = make_controller(method, profile, promp, kinematics, settings)
+    controller = make_controller(method, profile, promp, kinematics, settings,
+                                 KnownOnset(0.0) if known_onset else None)
     reachable = is_reachable(kinematics, profile, geometry.partner_final_hand() - placement)
     predictor = OnlineHandPredictor(predictor_model)
     partner = geometry.partner_joints

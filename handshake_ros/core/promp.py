@@ -84,7 +84,8 @@ def _is_pd(matrix):
 
 
 class PosteriorMean:
-    """y(phase)'s mean for weights `mean_w`: what `ProMP.conditioned_mean` returns."""
+    """y(phase)'s mean for weights `mean_w`: what `ProMP.conditioned_mean` returns, and
+    what `ProMP.mean` evaluates."""
 
     def __init__(self, basis, mean_w, offset):
         self._basis, self._offset = basis, offset
@@ -440,8 +441,7 @@ class ProMP:
 
     def mean(self, phase):
         """Mean of y(phase) alone, (D,) or (N, D): the cheap part of `marginal`."""
-        mean = self.basis(phase) @ self.mean_w.reshape(self.dof, self.basis.count).T + self.offset
-        return mean[0] if np.ndim(phase) == 0 else mean
+        return PosteriorMean(self.basis, self.mean_w, self.offset)(phase)
 
     def mean_trajectory(self, steps=100):
         """(steps, D) mean on linspace(0, 1, steps)."""

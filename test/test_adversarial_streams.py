@@ -5,13 +5,12 @@ handshake_ros.evaluation.adversarial_streams`."""
 import numpy as np
 import pytest
 
+from handshake_ros.benchmarks.pipeline import skeleton_episodes, synthetic_recordings
 from handshake_ros.control.command_guard import CommandGuard
 from handshake_ros.control.reaching_controller import ReachingController
 from handshake_ros.core.promp import ProMP
-from handshake_ros.evaluation.adversarial_streams import (abuse, failures, KINDS,
-                                                          property_run, run_stream)
-from handshake_ros.evaluation.pipeline_benchmark import (skeleton_episodes,
-                                                         synthetic_recordings)
+from handshake_ros.evaluation.adversarial_streams import (abuse, failures, KINDS, property_run,
+                                                          run_stream)
 from handshake_ros.learning.hand_predictor import load_predictor
 from handshake_ros.robots.robot_profile import load_profile
 from handshake_ros.share_files import default_model_dir, PREDICTOR_FILE, PROMP_FILE

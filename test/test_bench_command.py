@@ -7,13 +7,12 @@ import numpy as np
 import pytest
 import torch
 
+from handshake_ros.benchmarks.pipeline import frame_stream, percentiles, single_threaded
 from handshake_ros.cli.bench_command import training_time
 from handshake_ros.cli.main import main
 from handshake_ros.dataset.build import build_dataset, skeleton_files
 from handshake_ros.dataset.episode_store import save_episodes
 from handshake_ros.dataset.extraction import ExtractionSettings
-from handshake_ros.evaluation.pipeline_benchmark import (frame_stream, percentiles,
-                                                         single_threaded)
 from handshake_ros.synth.corpus import SynthSettings, write_corpus
 
 STAGE_NAMES = ('lstm_step', 'blending', 'ik', 'conditioning', 'other', 'total_reaching',

@@ -1,5 +1,6 @@
 """The package must build with colcon and install with pip: check what both rely on."""
 from pathlib import Path
+import re
 import subprocess
 import xml.etree.ElementTree as ElementTree
 
@@ -32,3 +33,18 @@ def test_ci_runs_the_readme_test_command():
     printed = subprocess.run(['bash', str(ROOT / '.ci' / 'run'), '--print-command'],
                              capture_output=True, text=True, check=True).stdout.strip()
     assert printed == commands[0]
+
+
+def _imports_of(folder):
+    pattern = re.compile(r'^\s*(?:from|import) (handshake_ros\.\w+)', re.MULTILINE)
+    return {(path.name, module) for path in (ROOT / 'handshake_ros' / folder).glob('*.py')
+            for module in pattern.findall(path.read_text())}
+
+
+def test_nodes_hold_only_nodes_and_benchmarks_live_together():
+    assert not [hit for hit in _imports_of('nodes')
+                if hit[1] in ('handshake_ros.evaluation', 'handshake_ros.benchmarks')]
+    strays = [path.relative_to(ROOT) for path in (ROOT / 'handshake_ros').rglob('*benchmark*.py')]
+    assert strays == []
+    assert {path.stem for path in (ROOT / 'handshake_ros' / 'benchmarks').glob('*.py')} >= {
+        'promp', 'ik', 'lstm_step', 'onset_detection', 'pipeline'}

@@ -7,10 +7,10 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-from handshake_ros.core.promp import (
-    basis_from_name, BASIS_PRESETS, fit_weights, OBSERVATION_FLOOR, ProMP, RbfBasis,
-    reconstruction_rmse, resample)
-from handshake_ros.core.promp_benchmark import benchmark_promp, synthetic_demos
+from handshake_ros.benchmarks.promp import benchmark_promp, synthetic_demos
+from handshake_ros.core.promp import (basis_from_name, BASIS_PRESETS, fit_weights,
+                                      OBSERVATION_FLOOR, ProMP, RbfBasis, reconstruction_rmse,
+                                      resample)
 
 K8 = BASIS_PRESETS['k8']
 

@@ -10,12 +10,12 @@ from scipy.spatial.transform import Rotation
 from handshake_ros.core.kinect_joints import UPPER
 from handshake_ros.core.messages import HandPoint
 from handshake_ros.nodes.responder_placement import recording_truth
-from handshake_ros.nodes.simulation import (chained_transform, GraphRecording,
-                                            replay_recording, static_transforms)
 from handshake_ros.nodes.topics import PREDICTION
 from handshake_ros.ntu.camera_frames import NTU_CAMERA_FRAME
 from handshake_ros.robots.robot_profile import load_profile
 from handshake_ros.runtimes.parameters_file import default_parameters_file
+from handshake_ros.runtimes.simulation_graph import (chained_transform, GraphRecording,
+                                                     replay_recording, static_transforms)
 from handshake_ros.wire.bags import read_bag
 
 PARAMETERS = default_parameters_file()

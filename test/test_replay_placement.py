@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from handshake_ros.nodes.responder_placement import recording_truth
-from handshake_ros.nodes.simulation import replay_recording, simulation_graph
 from handshake_ros.nodes.skeleton_replay import responder_body_id
 from handshake_ros.robots.robot_profile import load_profile
 from handshake_ros.runtimes.parameters_file import default_parameters_file
+from handshake_ros.runtimes.simulation_graph import replay_recording, simulation_graph
 
 OUT_OF_THE_BOX = {'skeleton_replay': {'exclude_body_ids': 'responder'}}
 

@@ -35,12 +35,12 @@ from handshake_ros.core.messages import CameraBodies, JointStates, Skeleton  # n
 from handshake_ros.nodes import topics  # noqa: E402
 from handshake_ros.nodes.registry import node_class  # noqa: E402
 from handshake_ros.nodes.responder_placement import recording_truth  # noqa: E402
-from handshake_ros.nodes.simulation import replay_recording  # noqa: E402
 from handshake_ros.ntu.camera_frames import ntu_camera_frames  # noqa: E402
 from handshake_ros.robots.robot_profile import load_profile  # noqa: E402
 from handshake_ros.runtimes.node_processes import NodeProcess, ros_environment  # noqa: E402
 from handshake_ros.runtimes.parameters_file import default_parameters_file  # noqa: E402
 from handshake_ros.runtimes.ros_runtime import PARAMETER_TYPES  # noqa: E402
+from handshake_ros.runtimes.simulation_graph import replay_recording  # noqa: E402
 from handshake_ros.wire.backend import RclpyBackend  # noqa: E402
 from handshake_ros.wire.converters import decode  # noqa: E402
 

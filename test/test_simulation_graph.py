@@ -4,10 +4,10 @@ import pytest
 import yaml
 
 from handshake_ros.dataset.build import skeleton_files
-from handshake_ros.nodes.simulation import recording_truth, replay_recording
 from handshake_ros.ntu.camera_frames import ntu_camera_frames
 from handshake_ros.robots.robot_profile import load_profile
 from handshake_ros.runtimes.parameters_file import default_parameters_file
+from handshake_ros.runtimes.simulation_graph import recording_truth, replay_recording
 from handshake_ros.synth.corpus import SynthSettings, write_corpus
 from handshake_ros.wire.bags import read_bag, write_camera_bag
 

@@ -27,5 +27,5 @@ handshake demo --out data/demo --quiet
 cp data/demo/report.json results/demo_report.json
 cp data/demo/prediction_snapshots.png results/prediction_snapshots.png
 handshake bench --json results/bench.json
-python -m handshake_ros.evaluation.onset_benchmark --json results/onset_benchmark.json
+python -m handshake_ros.benchmarks.onset_detection --json results/onset_benchmark.json
 handshake results

@@ -13,17 +13,16 @@ import time
 
 import numpy as np
 
+from handshake_ros.benchmarks.ik import benchmark_ik
+from handshake_ros.benchmarks.lstm_step import benchmark_predictor
+from handshake_ros.benchmarks.pipeline import (BENCH_SEED, benchmark_graph, benchmark_pipeline,
+                                               single_threaded, skeleton_episodes, STAGES,
+                                               synthetic_recordings)
+from handshake_ros.benchmarks.promp import benchmark_promp
 from handshake_ros.core.latency import time_call
 from handshake_ros.core.promp import ProMP
-from handshake_ros.core.promp_benchmark import benchmark_promp
-from handshake_ros.evaluation.pipeline_benchmark import (BENCH_SEED, benchmark_graph,
-                                                         benchmark_pipeline, single_threaded,
-                                                         skeleton_episodes, STAGES,
-                                                         synthetic_recordings)
 from handshake_ros.evaluation.replay_memory import replay_memory
 from handshake_ros.learning.hand_predictor import load_predictor
-from handshake_ros.learning.predictor_benchmark import benchmark_predictor
-from handshake_ros.robots.ik_benchmark import benchmark_ik
 from handshake_ros.robots.robot_profile import load_profile
 from handshake_ros.share_files import default_model_dir, PREDICTOR_FILE, PROMP_FILE
 

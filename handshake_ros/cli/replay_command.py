@@ -9,13 +9,13 @@ import yaml
 from handshake_ros.control.reaching_controller import METHODS
 from handshake_ros.core.atomic_files import check_can_write, staged_files
 from handshake_ros.dataset.build import skeleton_files
-from handshake_ros.nodes.simulation import (camera_overrides, configured_robot,
-                                            latency_summary_ms, recording_truth,
-                                            replay_recording)
 from handshake_ros.nodes.skeleton_replay import is_bag
 from handshake_ros.ntu.file_names import SKELETON_SUFFIX
 from handshake_ros.robots.robot_profile import available_profiles, load_profile
 from handshake_ros.runtimes.parameters_file import default_parameters_file
+from handshake_ros.runtimes.simulation_graph import (camera_overrides, configured_robot,
+                                                     latency_summary_ms, recording_truth,
+                                                     replay_recording)
 
 
 #: How the table names where a bag's camera pose came from.

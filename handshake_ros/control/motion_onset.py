@@ -32,7 +32,7 @@ displacement (the test itself is relative to the noise). Given the partner's joi
 a hand held out and still starts the reach even without an onset
 (control/held_out_hand.py; `cause` tells which fired). The onset is then the frame
 the rule held: the reach the test missed is over, the robot's starts now.
-handshake_ros/evaluation/onset_benchmark.py measures delay, dating and false starts.
+handshake_ros/benchmarks/onset_detection.py measures delay, dating and false starts.
 """
 from functools import lru_cache
 

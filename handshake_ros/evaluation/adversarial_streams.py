@@ -27,15 +27,14 @@ import tempfile
 import numpy as np
 from tqdm import tqdm
 
+from handshake_ros.benchmarks.pipeline import (controller_settings, skeleton_episodes,
+                                               synthetic_recordings)
 from handshake_ros.control.command_guard import CommandGuard
 from handshake_ros.control.live_prediction import LivePrediction
 from handshake_ros.control.reaching_controller import ReachingController
 from handshake_ros.core.kinect_joints import UPPER
 from handshake_ros.core.messages import ArmTrajectory
 from handshake_ros.core.promp import ProMP
-from handshake_ros.evaluation.pipeline_benchmark import (controller_settings,
-                                                         skeleton_episodes,
-                                                         synthetic_recordings)
 from handshake_ros.learning.hand_predictor import load_predictor
 from handshake_ros.robots.robot_profile import load_profile
 from handshake_ros.share_files import default_model_dir, PREDICTOR_FILE, PROMP_FILE

@@ -26,12 +26,12 @@ from handshake_ros.evaluation.demo_figures import (PARTNER_ARM, plot_prediction_
                                                    render_meeting_gif)
 from handshake_ros.evaluation.evaluation_plots import plot_interaction, plot_spatial
 from handshake_ros.learning.hand_predictor import load_predictor
-from handshake_ros.nodes.simulation import (HOLD_FRAMES, latency_summary_ms,
-                                            recording_frames, replay_recording,
-                                            REPLAY_TICK_S)
 from handshake_ros.robots.actuator_model import chosen_actuator
 from handshake_ros.robots.robot_profile import available_profiles, load_profile
 from handshake_ros.runtimes.parameters_file import default_parameters_file
+from handshake_ros.runtimes.simulation_graph import (HOLD_FRAMES, latency_summary_ms,
+                                                     recording_frames, replay_recording,
+                                                     REPLAY_TICK_S)
 from handshake_ros.share_files import default_model_dir, PREDICTOR_FILE, PROMP_FILE
 from handshake_ros.sim.fake_robot import arm_spec
 from handshake_ros.synth.corpus import SynthSettings, write_corpus

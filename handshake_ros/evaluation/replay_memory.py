@@ -15,7 +15,7 @@ import sys
 import time
 import tracemalloc
 
-from handshake_ros.evaluation.pipeline_benchmark import looped_graph
+from handshake_ros.benchmarks.pipeline import looped_graph
 
 #: Share of the frames after which the baseline of the growth is taken.
 BASELINE_SHARE = 0.1

@@ -233,7 +233,7 @@ def _onset(folder):
         return [], None
     onset = json.loads(path.read_text(encoding='utf-8'))
     bound, human = onset['bound_frames'], onset['human_start_s']
-    return ['', '**Motion onset** (`python -m handshake_ros.evaluation.onset_benchmark '
+    return ['', '**Motion onset** (`python -m handshake_ros.benchmarks.onset_detection '
             f'--json results/onset_benchmark.json`, {onset["source"]}): no detector tells a '
             'reach from the Kinect noise much sooner than a test that knows the rest, the '
             'onset and the noise-free path, at the same false-start rate. That test needs a '

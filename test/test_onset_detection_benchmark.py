@@ -4,15 +4,15 @@ import numpy as np
 import pytest
 from test_motion_onset import noisy_bodies, partner
 
+from handshake_ros.benchmarks import onset_detection
+from handshake_ros.benchmarks.onset_detection import (clairvoyant_frames, human_start_delays,
+                                                      idle_stretches, main, MotionOnsetDetector,
+                                                      nuitrack_stream, real_summary,
+                                                      repetition_onsets, synthetic_reaches,
+                                                      synthetic_rests, table)
 from handshake_ros.core.kinect_joints import KINECT, UPPER, UPPER_BODY_INDICES
 from handshake_ros.core.min_jerk import min_jerk
 from handshake_ros.dataset.nuitrack_text import NUITRACK_JOINTS
-from handshake_ros.evaluation import onset_benchmark
-from handshake_ros.evaluation.onset_benchmark import (clairvoyant_frames, human_start_delays,
-                                                      idle_stretches, main,
-                                                      MotionOnsetDetector, nuitrack_stream,
-                                                      real_summary, repetition_onsets,
-                                                      synthetic_reaches, synthetic_rests, table)
 
 
 def test_the_bound_falls_with_more_joints_and_never_above_the_detector():
@@ -119,7 +119,7 @@ def test_main_writes_synthetic_and_real_side_by_side(tmp_path, capsys):
 
 
 def test_main_skips_the_real_part_without_streams(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(onset_benchmark, 'DEV_NUITRACK', tmp_path / 'absent')
+    monkeypatch.setattr(onset_detection, 'DEV_NUITRACK', tmp_path / 'absent')
     out = tmp_path / 'onset.json'
     main(['--reaches', '2', '--rests', '2', '--robustness', '2', '--json', str(out)])
     real = json.loads(out.read_text())['detector']['real']

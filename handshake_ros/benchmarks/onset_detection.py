@@ -30,7 +30,7 @@ after it is the start of the repetition that follows, whose onset is the extract
 rule (rise_start on the filtered hand speed). Reported beside the synthetic figures:
 delay (live, and cold from the frame after the onset), repetitions fired, false
 starts per hour of idle. About 5 minutes of CPU: `python -m
-handshake_ros.evaluation.onset_benchmark`.
+handshake_ros.benchmarks.onset_detection`.
 """
 import argparse
 from collections import deque

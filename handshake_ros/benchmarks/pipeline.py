@@ -47,9 +47,9 @@ from handshake_ros.core.kinect_joints import UPPER
 from handshake_ros.core.promp import PosteriorMean, ProMP
 from handshake_ros.dataset.build import skeleton_files
 from handshake_ros.learning.hand_predictor import OnlineHandPredictor
-from handshake_ros.nodes.simulation import (camera_overrides, merge_overrides,
-                                            recording_truth, simulation_graph)
 from handshake_ros.robots.task_space_ik import IkSolution, reference_solve, TaskSpaceIk
+from handshake_ros.runtimes.simulation_graph import (camera_overrides, merge_overrides,
+                                                     recording_truth, simulation_graph)
 from handshake_ros.synth.corpus import SynthSettings, write_corpus
 
 HAND = UPPER['HandRight']

@@ -27,3 +27,8 @@ def share_path(folder):
 
 def default_model_dir():
     return share_path('models')
+
+
+def available_profiles():
+    """The shipped robot profiles by name (config/robots/NAME.yaml)."""
+    return sorted(p.stem for p in (share_path('config') / 'robots').glob('*.yaml'))

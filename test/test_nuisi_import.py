@@ -10,8 +10,9 @@ from handshake_ros.core.kinect_joints import UPPER
 from handshake_ros.core.min_jerk import min_jerk
 from handshake_ros.dataset.episode_store import load_episodes, save_episodes
 from handshake_ros.dataset.nuisi import (body_from_right_arm, build_nuisi_dataset,
-                                         NUISI_PERFORMER_BASE, NuisiFormatError, parse_labels,
+                                         NUISI_PERFORMER_BASE, NuisiFormatError,
                                          read_nuisi_sequences)
+from handshake_ros.dataset.nuisi_labels import parse_labels
 from handshake_ros.dataset.nuitrack_pairs import (build_nuitrack_dataset, infer_gaps,
                                                   NUITRACK_PERFORMER_BASE)
 from handshake_ros.dataset.nuitrack_text import NUITRACK, NUM_NUITRACK_JOINTS

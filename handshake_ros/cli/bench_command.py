@@ -1,5 +1,8 @@
 """`handshake bench`: per-frame latency of the reaching step and of its learnt parts,
 the earlier public approach beside it, memory of a long replay; measured on this machine.
+
+The benchmarks (handshake_ros/benchmarks/) are imported when the command runs
+(cli/main.py).
 """
 import argparse
 import contextlib
@@ -11,19 +14,7 @@ from pathlib import Path
 import tempfile
 import time
 
-import numpy as np
-
-from handshake_ros.benchmarks.ik import benchmark_ik
-from handshake_ros.benchmarks.lstm_step import benchmark_predictor
-from handshake_ros.benchmarks.pipeline import (BENCH_SEED, benchmark_graph, benchmark_pipeline,
-                                               single_threaded, skeleton_episodes, STAGES,
-                                               synthetic_recordings)
-from handshake_ros.benchmarks.promp import benchmark_promp
-from handshake_ros.core.latency import time_call
-from handshake_ros.core.promp import ProMP
-from handshake_ros.evaluation.replay_memory import replay_memory
-from handshake_ros.learning.hand_predictor import load_predictor
-from handshake_ros.robots.robot_profile import load_profile
+from handshake_ros.core.progress import progress_bar
 from handshake_ros.share_files import default_model_dir, PREDICTOR_FILE, PROMP_FILE
 
 ROBOT = 'pepper'
@@ -32,8 +23,6 @@ GOAL_TOTAL_P99_US = 1000.0
 GOAL_SPEEDUP = 10.0
 #: The README quick start's corpus, synthesised for `--training` without --training-data.
 QUICK_START_CORPUS = {'count': 200, 'seed': 1}
-STAGE_GROUPS = (('pipeline', (*STAGES, 'other', 'total_reaching')),
-                ('reference', (*(f'reference_{s}' for s in STAGES), 'reference_total_reaching')))
 GROUP_TITLES = {
     'pipeline': 'bare controller, per frame (LivePrediction.step + ReachingController.step)',
     'reference': 'reference on the same frames (LSTM re-run over the history, L-BFGS-B IK)',
@@ -84,6 +73,9 @@ def add_parser(sub):
 
 def _condition_cost(promp, repeats):
     """One joint-space conditioning of the shipped ProMP at a changing phase."""
+    import numpy as np
+
+    from handshake_ros.core.latency import time_call
     phases = itertools.cycle(np.linspace(0.05, 0.95, 37))
     value = promp.marginal(0.5)[0]
     variances = np.full(promp.dof, 1e-4)
@@ -114,6 +106,10 @@ def _checked(args):
 
 def _micro_stages(model, folder, frames):
     """Per-call latencies of the parts (the benchmarks `handshake bench` had first)."""
+    from handshake_ros.benchmarks.ik import benchmark_ik
+    from handshake_ros.benchmarks.lstm_step import benchmark_predictor
+    from handshake_ros.benchmarks.promp import benchmark_promp
+    from handshake_ros.core.promp import ProMP
     stages = benchmark_predictor(model, frames=frames)
     stages.update(benchmark_promp(repeats=frames))
     ik = benchmark_ik(ROBOT, frames=frames)
@@ -185,7 +181,21 @@ def _print_table(stages, groups):
                   f'{count:>6}')
 
 
+def _stage_groups(stages):
+    """The bare controller's stages and the reference's, in the order of the tables."""
+    return (('pipeline', (*stages, 'other', 'total_reaching')),
+            ('reference', (*(f'reference_{s}' for s in stages), 'reference_total_reaching')))
+
+
 def run(args):
+    from handshake_ros.benchmarks.pipeline import (BENCH_SEED, benchmark_graph,
+                                                   benchmark_pipeline, single_threaded,
+                                                   skeleton_episodes, STAGES,
+                                                   synthetic_recordings)
+    from handshake_ros.core.promp import ProMP
+    from handshake_ros.evaluation.replay_memory import replay_memory
+    from handshake_ros.learning.hand_predictor import load_predictor
+    from handshake_ros.robots.robot_profile import load_profile
     folder = _checked(args)
     logging.getLogger('handshake_ros.sim.fake_robot').setLevel(logging.ERROR)
     path = folder / PREDICTOR_FILE
@@ -194,11 +204,16 @@ def run(args):
     model_dir = folder if args.models else None
     profile = load_profile(ROBOT)
     seconds = {}
+    sections = ['pipeline', 'graph', 'per_call'] + (['memory'] if args.replay_frames else []) \
+        + (['training'] if args.training else [])
+    bar = progress_bar(total=len(sections), desc='bench', unit='section')
 
     def timed(name, call, *call_args, **kwargs):
+        bar.set_postfix_str(name)
         start = time.perf_counter()
         value = call(*call_args, **kwargs)
         seconds[name] = round(time.perf_counter() - start, 1)
+        bar.update()
         return value
 
     with single_threaded() as blas_libraries, \
@@ -216,6 +231,7 @@ def run(args):
         micro, ik = timed('per_call', _micro_stages, model, folder, args.frames)
         recording_names = [p.name for p in recordings]
     training = timed('training', training_time, args.training_data) if args.training else None
+    bar.close()
     measured = {**pipeline['stages'], **graph['stages'], **micro}
     # A stage that never ran on these frames (e.g. the IK on a too short reference run)
     # has no percentiles: listed apart, so every entry of `stages` has numbers.
@@ -233,8 +249,9 @@ def run(args):
         'stages': stages,
         'stages_not_run': [name for name in measured if name not in stages],
         'stage_groups': {group: [name for name in members if name in stages]
-                         for group, members in STAGE_GROUPS + (('graph', graph['stages']),
-                                                               ('per_call', micro))},
+                         for group, members in (*_stage_groups(STAGES),
+                                                ('graph', graph['stages']),
+                                                ('per_call', micro))},
         'total': total,
         'total_source': 'bare controller: LivePrediction.step + ReachingController.step per '
                         'frame (the in-process graph step, CDR included, is '

@@ -1,10 +1,11 @@
-"""`handshake compare`: two episode sets side by side (synthetic people against real ones)."""
+"""`handshake compare`: two episode sets side by side (synthetic people against real ones).
+
+The comparison (scipy, matplotlib) is imported when the command runs (cli/main.py)."""
 import json
 from pathlib import Path
 
-from handshake_ros.dataset.episode_store import load_episodes
-from handshake_ros.learning.population_comparison import (compare_populations,
-                                                          plot_comparison, POINTS)
+#: The joints that can stand for the reaching hand (population_comparison.POINTS).
+POINT_CHOICES = ('hand', 'wrist')
 
 
 def add_parser(sub):
@@ -23,7 +24,7 @@ def add_parser(sub):
                         help='the episodes checked against them (e.g. real recordings)')
     parser.add_argument('--out', required=True, metavar='DIR',
                         help='output folder for comparison.json and comparison.png')
-    parser.add_argument('--point', choices=sorted(POINTS), default='wrist',
+    parser.add_argument('--point', choices=POINT_CHOICES, default='wrist',
                         help='the joint that stands for the reaching hand; the wrist is '
                              'measured by every tracker (NuiSI has no hand joint, so an '
                              'imported hand is an estimate) (default: %(default)s)')
@@ -31,6 +32,9 @@ def add_parser(sub):
 
 
 def run(args):
+    from handshake_ros.dataset.episode_store import load_episodes
+    from handshake_ros.learning.population_comparison import (compare_populations,
+                                                              plot_comparison)
     synthetic, real = load_episodes(args.synthetic), load_episodes(args.real)
     comparison, values = compare_populations(synthetic, real, args.point,
                                              labels=('synthetic', 'real'))

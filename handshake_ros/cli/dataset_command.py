@@ -1,18 +1,14 @@
-"""`handshake dataset`: extract handshake episodes from a folder of NTU files."""
+"""`handshake dataset`: extract handshake episodes from a folder of NTU files.
+
+The readers and the extraction (scipy) are imported when the command runs (cli/main.py)."""
 import json
 from pathlib import Path
 import sys
 
-from tqdm import tqdm
-
 from handshake_ros.core.atomic_files import check_can_write, staged_files
-from handshake_ros.dataset.bag_recordings import build_bag_dataset, describe, find_bags
-from handshake_ros.dataset.build import (build_dataset, compare_with_manifest,
-                                         find_skeleton_files, load_manifest, read_skip_list)
-from handshake_ros.dataset.episode_store import save_episodes
-from handshake_ros.dataset.extraction import ExtractionSettings
-from handshake_ros.dataset.nuisi import build_nuisi_dataset, NUISI_LABELS, parse_labels
-from handshake_ros.dataset.nuitrack_pairs import build_nuitrack_dataset
+from handshake_ros.core.progress import progress_bar
+from handshake_ros.dataset.extraction_settings import ExtractionSettings
+from handshake_ros.dataset.nuisi_labels import NUISI_LABELS, parse_labels
 from handshake_ros.ntu.file_names import HANDSHAKE_ACTION
 
 
@@ -86,6 +82,9 @@ def add_parser(sub):
 
 
 def run(args):
+    from handshake_ros.dataset.build import (build_dataset, compare_with_manifest,
+                                             find_skeleton_files, load_manifest,
+                                             read_skip_list)
     check_can_write(args.out, args.report)
     settings = ExtractionSettings(max_joint_step=args.max_joint_step,
                                   max_contact_distance=args.max_contact_distance,
@@ -104,7 +103,7 @@ def run(args):
     for folder, error in unreadable:
         print(f'handshake dataset: warning: cannot read {folder} ({error}); its files are '
               f'left out (listed in the report under unreadable_folders)', file=sys.stderr)
-    with tqdm(total=len(files), desc='dataset', unit='file', disable=args.quiet) as bar:
+    with progress_bar(total=len(files), desc='dataset', unit='file', quiet=args.quiet) as bar:
         episodes, report = build_dataset(files, settings, action=args.action, skip=skip,
                                          progress=lambda _: bar.update(),
                                          unreadable_folders=unreadable)
@@ -133,6 +132,7 @@ def _rejected(report):
 def write_outputs(args, episodes, fps, settings, report):
     """The episode file and the report, each whole or not at all; with no episode the
     report alone (it says why) and an error: an empty episode file would train nothing."""
+    from handshake_ros.dataset.episode_store import save_episodes
     text = json.dumps(report, indent=1) + '\n'
     if not episodes:
         with staged_files(args.report) as (report_path,):
@@ -147,12 +147,13 @@ def write_outputs(args, episodes, fps, settings, report):
 
 def run_bags(args, settings):
     """`--bag`: the handshakes of rosbag2 camera recordings, same episode file and report."""
+    from handshake_ros.dataset.bag_recordings import build_bag_dataset, describe, find_bags
     for option, given in (('--ntu-dir', args.ntu_dir), ('--skip-list', args.skip_list),
                           ('--truth', args.truth)):
         if given:
             raise ValueError(f'{option} is for NTU folders and cannot be used with --bag')
     bags = find_bags(args.bag)
-    with tqdm(total=len(bags), desc='dataset', unit='bag', disable=args.quiet) as bar:
+    with progress_bar(total=len(bags), desc='dataset', unit='bag', quiet=args.quiet) as bar:
         episodes, report, fps = build_bag_dataset(bags, settings, topic=args.topic,
                                                   performers=args.performer,
                                                   progress=lambda _: bar.update())
@@ -162,6 +163,8 @@ def run_bags(args, settings):
 
 def run_nuisi(args, settings):
     """`--nuisi` / `--nuitrack`: NuiSI recordings, same episode file and report."""
+    from handshake_ros.dataset.nuisi import build_nuisi_dataset
+    from handshake_ros.dataset.nuitrack_pairs import build_nuitrack_dataset
     for option, given in (('--ntu-dir', args.ntu_dir), ('--bag', args.bag),
                           ('--skip-list', args.skip_list), ('--truth', args.truth),
                           ('--nuitrack' if args.nuisi else '--nuisi',

@@ -1,11 +1,12 @@
-"""`handshake demo`: the main job on a fresh machine (no ROS, camera, GPU or downloads)."""
+"""`handshake demo`: the main job on a fresh machine (no ROS, camera, GPU or downloads).
+
+The graph, the fake robot and the figures are imported when the command runs
+(cli/main.py)."""
 import logging
 
-from tqdm import tqdm
-
-from handshake_ros.evaluation.demo import GRID_OFFSETS, run_demo, summary_table
+from handshake_ros.core.progress import progress_bar
 from handshake_ros.robots.actuator_model import ACTUATOR_MODES
-from handshake_ros.robots.robot_profile import available_profiles
+from handshake_ros.share_files import available_profiles
 
 
 def add_parser(sub):
@@ -52,6 +53,7 @@ def _size(text):
 
 
 def run(args):
+    from handshake_ros.evaluation.demo import GRID_OFFSETS, run_demo, summary_table
     if args.episodes < 1:
         raise ValueError(f'--episodes must be >= 1, got {args.episodes}')
     size = _size(args.size)
@@ -62,7 +64,7 @@ def run(args):
     logging.getLogger('handshake_ros.sim.fake_robot').setLevel(logging.ERROR)
     logging.getLogger('handshake_ros.inprocess').setLevel(logging.ERROR)
     total = 1 + args.episodes + 2 + len(robots)
-    with tqdm(total=total, desc='demo', unit='step', disable=args.quiet) as bar:
+    with progress_bar(total=total, desc='demo', unit='step', quiet=args.quiet) as bar:
         report = run_demo(args.out, args.robot, args.episodes, size, grid, robots,
                           progress=lambda _: bar.update(), actuator=args.actuator)
     print(summary_table(report))

@@ -1,27 +1,17 @@
-"""`handshake evaluate`: closed loop on held-out partners, per robot and method."""
+"""`handshake evaluate`: closed loop on held-out partners, per robot and method.
+
+The models, the fake robot (pybullet) and the plots are imported when the command runs
+(cli/main.py)."""
 from dataclasses import replace
 import json
 import logging
 from pathlib import Path
 
-import numpy as np
-from tqdm import tqdm
-
-from handshake_ros.control.reaching_controller import (ControllerSettings, METHODS,
-                                                       robot_prior)
-from handshake_ros.core.promp import ProMP
-from handshake_ros.dataset.episode_store import load_episodes
-from handshake_ros.dataset.subject_split import split_by_performer
-from handshake_ros.evaluation.closed_loop import (evaluate_method, EVALUATION_METHODS,
-                                                  responder_onset_delays, robot_placement,
-                                                  run_episode, run_metrics, summarise)
-from handshake_ros.evaluation.demo import typical_result
-from handshake_ros.evaluation.evaluation_plots import plot_interaction, plot_spatial
-from handshake_ros.learning.hand_predictor import load_predictor
-from handshake_ros.learning.held_out_checks import held_out_checks
+from handshake_ros.control.controller_settings import ControllerSettings, METHODS
+from handshake_ros.core.progress import progress_bar
 from handshake_ros.robots.actuator_model import ACTUATOR_MODES, chosen_actuator
-from handshake_ros.robots.robot_profile import available_profiles, load_profile
-from handshake_ros.share_files import default_model_dir, PREDICTOR_FILE, PROMP_FILE
+from handshake_ros.share_files import (available_profiles, default_model_dir, PREDICTOR_FILE,
+                                       PROMP_FILE)
 
 
 def add_parser(sub):
@@ -101,6 +91,20 @@ def controller_settings(assignments):
 
 
 def run(args):
+    import numpy as np
+
+    from handshake_ros.control.reaching_controller import robot_prior
+    from handshake_ros.core.promp import ProMP
+    from handshake_ros.dataset.episode_store import load_episodes
+    from handshake_ros.dataset.subject_split import split_by_performer
+    from handshake_ros.evaluation.closed_loop import (evaluate_method, EVALUATION_METHODS,
+                                                      responder_onset_delays, robot_placement,
+                                                      run_episode, run_metrics, summarise)
+    from handshake_ros.evaluation.demo import typical_result
+    from handshake_ros.evaluation.evaluation_plots import plot_interaction, plot_spatial
+    from handshake_ros.learning.hand_predictor import load_predictor
+    from handshake_ros.learning.held_out_checks import held_out_checks
+    from handshake_ros.robots.robot_profile import load_profile
     methods = [m.strip() for m in args.methods.split(',') if m.strip()]
     unknown = sorted(set(methods) - set(EVALUATION_METHODS))
     if unknown or not methods:
@@ -153,7 +157,7 @@ def run(args):
                   responder_onset_delays(episodes, data.fps)),
               'robots': {}}
     total = len(robots) * len(methods) * len(episodes)
-    with tqdm(total=total, desc='evaluate', unit='run', disable=args.quiet) as bar:
+    with progress_bar(total=total, desc='evaluate', unit='run', quiet=args.quiet) as bar:
         for profile in robots:
             kinematics = profile.kinematics()
             placement = profile.placement

@@ -1,4 +1,8 @@
-"""`handshake`: the command line of handshake_ros, one sub-command per job."""
+"""`handshake`: the command line of handshake_ros, one sub-command per job.
+
+Each command module builds its parser from light modules only (no torch, scipy,
+matplotlib, pybullet, Pinocchio or rosbags: test/test_cli_startup.py) and imports what
+its work needs when it runs, so that `handshake --help` answers at once."""
 import argparse
 import sys
 

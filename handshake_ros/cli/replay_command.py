@@ -1,21 +1,18 @@
-"""`handshake replay`: the whole node graph in-process on a recording, with the fake robot."""
+"""`handshake replay`: the whole node graph in-process on a recording, with the fake robot.
+
+The graph, the readers and the fake robot are imported when the command runs
+(cli/main.py)."""
 import json
 import logging
 from pathlib import Path
+import sys
 import time
 
-import yaml
-
-from handshake_ros.control.reaching_controller import METHODS
+from handshake_ros.control.controller_settings import METHODS
 from handshake_ros.core.atomic_files import check_can_write, staged_files
-from handshake_ros.dataset.build import skeleton_files
-from handshake_ros.nodes.skeleton_replay import is_bag
+from handshake_ros.core.progress import progress_bar
 from handshake_ros.ntu.file_names import SKELETON_SUFFIX
-from handshake_ros.robots.robot_profile import available_profiles, load_profile
-from handshake_ros.runtimes.parameters_file import default_parameters_file
-from handshake_ros.runtimes.simulation_graph import (camera_overrides, configured_robot,
-                                                     latency_summary_ms, recording_truth,
-                                                     replay_recording)
+from handshake_ros.share_files import available_profiles
 
 
 #: How the table names where a bag's camera pose came from.
@@ -61,6 +58,8 @@ def add_parser(sub):
 
 
 def _recordings(path):
+    from handshake_ros.dataset.build import skeleton_files
+    from handshake_ros.nodes.skeleton_replay import is_bag
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f'--input {path} does not exist')
@@ -81,6 +80,13 @@ def _wall_clock_pacer():
 
 def _show_placement(recordings, args):
     """The parameters file with the robot placed at the recording's responder."""
+    import yaml
+
+    from handshake_ros.nodes.skeleton_replay import is_bag
+    from handshake_ros.robots.robot_profile import load_profile
+    from handshake_ros.runtimes.parameters_file import default_parameters_file
+    from handshake_ros.runtimes.simulation_graph import (camera_overrides, configured_robot,
+                                                         recording_truth)
     if len(recordings) != 1 or is_bag(recordings[0]):
         raise ValueError('--show-placement takes one NTU .skeleton file')
     path = args.params or default_parameters_file()
@@ -111,6 +117,7 @@ def _record_path(text, recordings):
 
 def json_result(result):
     """A result dict as JSON takes it: the per-frame latencies as their summary."""
+    from handshake_ros.runtimes.simulation_graph import latency_summary_ms
     out = {k: v for k, v in result.items() if k not in ('step_latency_s', 'series')}
     out['step_latency_ms'] = latency_summary_ms(result['step_latency_s'])
     return out
@@ -123,7 +130,29 @@ def _write_json(path, results):
         staged.write_text(text)
 
 
+def _result_lines(path, result):
+    """The table row of one recording, and what else happened to it."""
+    name = Path(path).name[-34:]
+    if 'final_error_m' in result:
+        yield (f'{name:<34} {result["final_error_m"]:>11.4f} '
+               f'{result["arrival_delay_s"]:>9.3f} {result["onset_delay_s"]:>8.3f} '
+               f'{result["frames"]:>6}')
+    else:
+        yield (f'{name:<34} closest {result["closest_m"]:.4f} m, last '
+               f'{result["final_distance_m"]:.4f} m, {result["frames"]} frames (camera '
+               f'pose from {CAMERA_POSE_TEXT[result["camera_pose"]]})')
+    if result['dropped']:
+        yield f'  dropped frames: {result["dropped"]}'
+    if 'recording' in result:
+        written = result['recording']
+        yield (f'recorded {written["messages"]} messages on {written["topics"]} topics '
+               f'to {written["path"]} (one mcap file: ros2 bag play, Foxglove and '
+               f'handshake replay --input open it)')
+
+
 def run(args):
+    from handshake_ros.runtimes.parameters_file import default_parameters_file
+    from handshake_ros.runtimes.simulation_graph import replay_recording
     recordings = _recordings(args.input)
     if args.show_placement:
         return _show_placement(recordings, args)
@@ -135,29 +164,21 @@ def run(args):
     parameters = args.params or default_parameters_file()
     overrides = {'promp_conditioner': {'method': args.method}}
     results = []
-    for path in recordings:
-        result = replay_recording(path, args.robot, parameters, overrides, record=record,
-                                  pace=_wall_clock_pacer() if args.realtime else None,
-                                  camera_from_parameters=args.params is not None)
-        if not results:     # after the first run: an input refused shows no table
-            print(f'{"recording":<34} {"final err m":>11} {"arrival s":>9} '
-                  f'{"onset s":>8} {"frames":>6}')
-        results.append(result)
-        if 'final_error_m' in result:
-            print(f'{Path(path).name[-34:]:<34} {result["final_error_m"]:>11.4f} '
-                  f'{result["arrival_delay_s"]:>9.3f} {result["onset_delay_s"]:>8.3f} '
-                  f'{result["frames"]:>6}')
-        else:
-            print(f'{Path(path).name[-34:]:<34} closest {result["closest_m"]:.4f} m, last '
-                  f'{result["final_distance_m"]:.4f} m, {result["frames"]} frames (camera '
-                  f'pose from {CAMERA_POSE_TEXT[result["camera_pose"]]})')
-        if result['dropped']:
-            print(f'  dropped frames: {result["dropped"]}')
-        if 'recording' in result:
-            written = result['recording']
-            print(f'recorded {written["messages"]} messages on {written["topics"]} topics '
-                  f'to {written["path"]} (one mcap file: ros2 bag play, Foxglove and '
-                  f'handshake replay --input open it)')
+    # A folder shows its progress (stderr, on a terminal); the table goes on under the bar.
+    bar = progress_bar(total=len(recordings), desc='replay', unit='recording',
+                       quiet=len(recordings) == 1)
+    with bar:
+        for path in recordings:
+            result = replay_recording(path, args.robot, parameters, overrides, record=record,
+                                      pace=_wall_clock_pacer() if args.realtime else None,
+                                      camera_from_parameters=args.params is not None)
+            if not results:     # after the first run: an input refused shows no table
+                bar.write(f'{"recording":<34} {"final err m":>11} {"arrival s":>9} '
+                          f'{"onset s":>8} {"frames":>6}', file=sys.stdout)
+            results.append(result)
+            for line in _result_lines(path, result):
+                bar.write(line, file=sys.stdout)
+            bar.update()
     if json_path is not None:
         _write_json(json_path, results)
         print(f'wrote {json_path}')

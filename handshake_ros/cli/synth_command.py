@@ -1,7 +1,7 @@
-"""`handshake synth`: write synthetic NTU-format handshake recordings."""
-from tqdm import tqdm
+"""`handshake synth`: write synthetic NTU-format handshake recordings.
 
-from handshake_ros.synth.corpus import SynthSettings, write_corpus
+The generator (scipy) is imported when the command runs (cli/main.py)."""
+from handshake_ros.core.progress import progress_bar
 
 
 def add_parser(sub):
@@ -32,9 +32,10 @@ def add_parser(sub):
 
 
 def run(args):
+    from handshake_ros.synth.corpus import SynthSettings, write_corpus
     settings = SynthSettings(count=args.count, seed=args.seed, defect_share=args.defect_share,
                              clean=args.clean, performers=args.performers)
-    with tqdm(total=settings.count, desc='synth', unit='file', disable=args.quiet) as bar:
+    with progress_bar(total=settings.count, desc='synth', unit='file', quiet=args.quiet) as bar:
         manifest = write_corpus(args.out, settings, progress=lambda _: bar.update())
     defects = sum(1 for entry in manifest['files'].values() if entry['defect'] != 'none')
     print(f'wrote {len(manifest["files"])} recordings ({defects} with defects) and '

@@ -40,10 +40,9 @@ import numpy as np
 
 from handshake_ros.core.kinect_joints import UPPER, UPPER_BODY_JOINTS
 from handshake_ros.dataset.extraction import ExtractionSettings, RecordingName, Rejection
+from handshake_ros.dataset.nuisi_labels import HANDSHAKE_LABEL, NUISI_LABELS
 from handshake_ros.dataset.pair_placement import pair_episode
 
-NUISI_LABELS = {0: 'waving', 1: 'handshake', 2: 'rocket', 3: 'parachute'}
-HANDSHAKE_LABEL = 1
 NUISI_PERFORMER_BASE = 10000
 #: Upper arm plus forearm as a share of stature (Drillis & Contini).
 ARM_SHARE = 0.186 + 0.146
@@ -164,22 +163,6 @@ def sequence_episode(sequence, settings=ExtractionSettings()):
     name = RecordingName(stem=f'nuisi:{sequence.name}',
                          performer=NUISI_PERFORMER_BASE + sequence.index)
     return pair_episode(people, np.ones(len(sequence.arms), dtype=bool), name, settings)
-
-
-def parse_labels(values):
-    """NuiSI label ids from names or numbers ('handshake', '2', ...)."""
-    by_name = {name: label for label, name in NUISI_LABELS.items()}
-    labels = []
-    for value in values:
-        text = str(value).strip().lower()
-        if text in by_name:
-            labels.append(by_name[text])
-        elif text.isdigit() and int(text) in NUISI_LABELS:
-            labels.append(int(text))
-        else:
-            raise ValueError(f'unknown NuiSI label {value!r}: use one of '
-                             f'{", ".join(f"{k} ({v})" for k, v in NUISI_LABELS.items())}')
-    return sorted(set(labels))
 
 
 def episode_decision(episode, fps):

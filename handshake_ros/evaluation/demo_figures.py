@@ -243,9 +243,9 @@ class MeetingScene:
     """
 
     def __init__(self, spec, base_frame=None, base_position=None, posture=None):
-        import pybullet as p
-
         from handshake_ros.sim.fake_robot import ArmSpec, FakeRobot
+        from handshake_ros.sim.pybullet_module import import_pybullet
+        p = import_pybullet()
 
         if not isinstance(spec, ArmSpec):      # a RobotProfile
             base_frame = base_frame or spec.base_frame

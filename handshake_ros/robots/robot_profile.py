@@ -21,7 +21,7 @@ from handshake_ros.learning.arm_demos import ANGLE_NAMES
 from handshake_ros.robots.actuator_model import ActuatorModel, MAX_DELAY_S, MAX_TIME_CONSTANT_S
 from handshake_ros.robots.arm_kinematics import ArmKinematics
 from handshake_ros.robots.example_robot_data import example_robot_urdf
-from handshake_ros.share_files import share_path
+from handshake_ros.share_files import available_profiles, share_path
 
 EXAMPLE_ROBOT_DATA = 'example-robot-data:'
 
@@ -88,10 +88,6 @@ def profile_path(name_or_path):
     if path.suffix in ('.yaml', '.yml') or path.is_file():
         return path
     return share_path('config') / 'robots' / f'{name_or_path}.yaml'
-
-
-def available_profiles():
-    return sorted(p.stem for p in (share_path('config') / 'robots').glob('*.yaml'))
 
 
 def _urdf_path(value, where):

@@ -38,8 +38,10 @@ import os
 import sys
 
 import numpy as np
-import pybullet as p
 
+from handshake_ros.sim.pybullet_module import import_pybullet
+
+p = import_pybullet()
 _LOG = logging.getLogger(__name__)
 
 LIMIT_TOLERANCE = 1e-9

@@ -85,6 +85,7 @@ class NodeProcess:
                                    *remap]
         self.started = time.monotonic()
         self.lines = []
+        self.line_times = []      # monotonic seconds when each line arrived
         self._new_line = threading.Condition()
         self.process = subprocess.Popen(self.command, env=env, stdin=subprocess.DEVNULL,
                                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -104,13 +105,22 @@ class NodeProcess:
 
     def wait_all_ready(self, count, timeout_s):
         """Seconds until `count` nodes of this process have logged that they run."""
-        return self._wait(lambda: sum(READY_TEXT in line for line in self.lines) >= count,
-                          timeout_s)
+        return self._wait(lambda: self._nth_line(READY_TEXT, count), timeout_s)
+
+    def _nth_line(self, text, count):
+        """Index of the `count`-th line containing `text`, or None."""
+        seen = 0
+        for index, line in enumerate(self.lines):
+            seen += text in line
+            if seen == count:
+                return index
+        return None
 
     def _read(self):
         for line in self.process.stdout:
             with self._new_line:
                 self.lines.append(line.rstrip('\n'))
+                self.line_times.append(time.monotonic())
                 self._new_line.notify_all()
         with self._new_line:
             self._new_line.notify_all()
@@ -121,14 +131,17 @@ class NodeProcess:
 
     def wait_for(self, text, timeout_s):
         """Seconds from start until a line containing `text`; None on timeout or exit."""
-        return self._wait(lambda: any(text in line for line in self.lines), timeout_s)
+        return self._wait(lambda: self._nth_line(text, 1), timeout_s)
 
-    def _wait(self, condition, timeout_s):
+    def _wait(self, line_index, timeout_s):
+        """Seconds from start to when the line `line_index()` finds arrived (not to when
+        it was looked at: several processes are waited for one after another)."""
         deadline = time.monotonic() + timeout_s
         with self._new_line:
             while True:
-                if condition():
-                    return time.monotonic() - self.started
+                index = line_index()
+                if index is not None:
+                    return self.line_times[index] - self.started
                 left = deadline - time.monotonic()
                 if left <= 0 or (self.process.poll() is not None and
                                  not self._reader.is_alive()):

@@ -316,3 +316,96 @@ def test_the_bounded_step_is_the_box_constrained_minimiser():
         assert model(step) <= best.fun + 1e-9
         assert all(np.isclose(y[j] + step[j], lower[j]) or np.isclose(y[j] + step[j], upper[j])
                    for j in held)
+
+
+class PreviousIk(TaskSpaceIk):
+    """The solver before out-of-reach targets changed its long steps: the same code with
+    the last target always taken as reached (`_open` is the only state that change added)."""
+
+    @property
+    def _open(self):
+        return False
+
+    @_open.setter
+    def _open(self, value):
+        pass
+
+
+def out_of_reach_stream(kinematics, frames=200, seed=9):
+    """A reaching controller's usual case on Pepper: a partner's hand 4-12 cm beyond the
+    hand of a posture (mostly out of reach), moving smoothly, Sigma_x of 1 mm, a prior that
+    drifts every frame (its mean and covariance, as the reachable prior's do)."""
+    rng = np.random.default_rng(seed)
+    low, high = kinematics.lower, kinematics.upper
+    middle, half = (low + high) / 2, (high - low) / 2
+    shoulder = kinematics.forward(middle)
+    spread = rng.normal(0.0, 0.05, (kinematics.dof, kinematics.dof))
+    correlation = spread @ spread.T / 10
+    stream = []
+    for k in range(frames):
+        posture = middle + 0.5 * half * np.sin(0.02 * k + np.arange(kinematics.dof))
+        hand = kinematics.forward(posture)
+        beyond = 0.04 + 0.08 * (0.5 + 0.5 * np.sin(0.03 * k))
+        away = (hand - shoulder) / np.linalg.norm(hand - shoulder)
+        target = hand + beyond * away + rng.normal(0.0, 0.001, 3)
+        mean = np.clip(posture + 0.1 * np.sin(0.02 * k + 2 * np.arange(kinematics.dof)),
+                       low, high)
+        cov = (0.03 + 0.02 * np.sin(0.02 * k)) * np.eye(kinematics.dof) + correlation
+        stream.append((target, 1e-6, mean, cov))
+    return stream
+
+
+def objective(kinematics, target, target_variance, mean, cov, joints):
+    error, offset = kinematics.forward(joints) - target, joints - mean
+    return 0.5 * (error @ error / target_variance + offset @ np.linalg.solve(cov, offset))
+
+
+def test_capped_solves_reach_the_optimum_of_targets_out_of_reach():
+    """At the controller's 8 iterations, a warm-started stream of out-of-reach targets
+    ends at each frame's optimum far more often than with the previous solver, which took
+    long steps as Gauss-Newton's and overshot; the objective is lower on most frames and
+    above the previous one's only on a few, by a hair."""
+    from handshake_ros.robots.robot_profile import load_profile
+
+    kinematics = load_profile('pepper').kinematics()
+    stream = out_of_reach_stream(kinematics)
+    ik = TaskSpaceIk(kinematics, max_iterations=8)
+    previous = PreviousIk(kinematics, max_iterations=8)
+    tight = TaskSpaceIk(kinematics, step_tolerance=1e-12, max_iterations=300)
+    errors, previous_errors, iterations, previous_iterations, excess, reached = \
+        [], [], [], [], [], []
+    for frame in stream:
+        solution, old = ik.solve(*frame), previous.solve(*frame)
+        reached.append(solution.reachable)
+        exact = tight.solve(*frame, start=solution.joints)
+        errors.append(np.abs(solution.joints - exact.joints).max())
+        previous_errors.append(np.abs(old.joints - exact.joints).max())
+        iterations.append(solution.iterations)
+        previous_iterations.append(old.iterations)
+        new_cost, old_cost = (objective(kinematics, *frame, y)
+                              for y in (solution.joints, old.joints))
+        excess.append((new_cost - old_cost) / old_cost)
+    errors, previous_errors, excess = map(np.array, (errors, previous_errors, excess))
+    assert np.mean(reached) < 0.5    # most of them out of reach
+    assert np.mean(errors < 1e-4) > 0.9 and np.mean(previous_errors < 1e-4) < 0.7
+    assert np.mean(iterations) < 0.7 * np.mean(previous_iterations)
+    assert np.mean(excess < -1e-9) > 0.3 and np.mean(excess > 1e-9) < 0.03
+    assert excess.max() < 0.01
+
+
+def test_reachable_streams_give_the_previous_solvers_joints_exactly():
+    """Targets the arm reaches (the IK benchmark's streams) never take the new path."""
+    from handshake_ros.benchmarks.ik import reaching_stream
+    from handshake_ros.robots.robot_profile import load_profile
+
+    profile = load_profile('pepper')
+    kinematics = profile.kinematics()
+    for prior_kind in ('fixed', 'frame'):
+        stream = reaching_stream(kinematics, profile.rest, 400, seed=0, prior=prior_kind)
+        ik, previous = TaskSpaceIk(kinematics), PreviousIk(kinematics)
+        for frame in stream:
+            solution, old = ik.solve(*frame), previous.solve(*frame)
+            assert old.reachable
+            assert np.array_equal(solution.joints, old.joints)
+            assert np.array_equal(solution.covariance, old.covariance)
+            assert solution.iterations == old.iterations

@@ -207,9 +207,9 @@ class TaskSpaceIk:
         self.reach_tolerance = float(reach_tolerance)
         self.second_order = bool(second_order) and kinematics.revolute
         self._linearize = kinematics.root_linearizer()
-        # The last solution (y, y as a list, root-frame hand position, Jacobian) and whether
-        # that Jacobian is still in the stack.
-        self._last, self._stacked = None, False
+        # The last solution (y, y as a list, root-frame hand position, Jacobian), whether
+        # that Jacobian is still in the stack and whether its target was out of reach.
+        self._last, self._stacked, self._open = None, False, False
         n = self._n = kinematics.dof
         rotation = kinematics.base_rotation
         self._rotation = None if np.array_equal(rotation, np.eye(3)) else rotation
@@ -239,7 +239,7 @@ class TaskSpaceIk:
 
     def reset(self):
         """Forget the warm start (a new interaction)."""
-        self._last, self._stacked = None, False
+        self._last, self._stacked, self._open = None, False, False
 
     def _start(self, start, mean):
         if start is not None:
@@ -261,7 +261,10 @@ class TaskSpaceIk:
         near the optimum's residual (the current one would also count the part the step
         removes). It is computed at the first step shorter than TRUST_STEP (longer ones
         are taken as Gauss-Newton's) and kept, a quasi-Newton model, unless the steps
-        contract slowly; where it is not positive definite the step is Gauss-Newton's."""
+        contract slowly; where it is not positive definite the step is Gauss-Newton's.
+        After a target out of reach (the residual stays open at the optimum), a longer
+        step weights the curvature by the current residual instead: Gauss-Newton alone
+        overshoots there, and the controller's capped solves ended far from the optimum."""
         n = self._n
         target = np.asarray(target, dtype=float)
         mean = np.asarray(prior_mean, dtype=float)
@@ -306,6 +309,8 @@ class TaskSpaceIk:
         np.matmul(whitening, raw, out=stack)
         np.matmul(stack_t, stack, out=gram)
         cost = gram.item(self._cost_index)           # twice the objective
+        # Out of reach: the last target and this start's residual (see the docstring).
+        beyond = self._open and math.hypot(*raw_error.tolist()) > self.reach_tolerance
         kin, eye, bounds, cost_index = self.kinematics, self._eye, self._bounds, self._cost_index
         linearize = self._linearize
         cross_map, tolerance = self._cross_map, self.step_tolerance ** 2
@@ -338,6 +343,13 @@ class TaskSpaceIk:
                         curvature = kin.crossed_position_hessian(
                             raw_linear, raw_angular, cross_map @ (stack_task @ predictor))
                         refresh = False
+                    elif beyond:
+                        # The last target was out of reach, so the residual stays open
+                        # at the optimum and the Gauss-Newton step, blind to the
+                        # curvature, overshoots: the curvature weighted by the current
+                        # residual instead.
+                        curvature = kin.crossed_position_hessian(
+                            raw_linear, raw_angular, cross_map @ stack_task[:, n])
                     else:
                         curvature = None
             if curvature is not None:
@@ -411,6 +423,7 @@ class TaskSpaceIk:
         covariance = _solve_pd(hessian, eye)
         # |f(y) - x*|: the root-frame error, still in the stack if y was linearized last.
         residual = math.hypot(*(raw_error if stacked else position - goal).tolist())
+        self._open = residual > self.reach_tolerance
         position = position - self._translation if self._rotation is None \
             else self._rotation.T @ (position - self._translation)
         return IkSolution(joints=y.copy(), covariance=0.5 * (covariance + covariance.T),

@@ -93,7 +93,7 @@ def test_snapshots_refuse_mismatched_arrays(tmp_path):
 # -- FakeRobot: markers, link poses, teleport ------------------------------------------
 
 def test_marker_is_drawn_where_set_and_gone_after_removal(pepper):
-    with FakeRobot(pepper_spec(pepper), gravity=False) as robot:
+    with FakeRobot(pepper_spec(pepper), gravity=False, meshes=True) as robot:
         spot = robot.link_pose('base_link')[0] + [0.4, -0.3, 0.0]   # clear of the body
         camera = dict(target=spot, distance=0.6, yaw=55, pitch=-10)
         assert not red_pixels(robot.camera_image(*SMALL, **camera)).any()
@@ -114,7 +114,7 @@ def test_marker_is_drawn_where_set_and_gone_after_removal(pepper):
 
 
 def test_marker_changes_colour_and_size(pepper):
-    with FakeRobot(pepper_spec(pepper), gravity=False) as robot:
+    with FakeRobot(pepper_spec(pepper), gravity=False, meshes=True) as robot:
         spot = robot.link_pose('base_link')[0] + [0.4, -0.3, 0.0]
         camera = dict(target=spot, distance=0.6, yaw=55, pitch=-10)
         robot.set_marker('m', spot, radius=0.02, rgba=(1, 0, 0, 1))

@@ -225,14 +225,56 @@ def test_step_rounds_to_whole_physics_steps(robot):
         robot.step(-0.1)
 
 
-def test_render_writes_png_of_requested_size(robot, tmp_path):
+def test_render_writes_png_of_requested_size(make_spec, tmp_path):
     path = tmp_path / 'arm.png'
-    robot.render(path, width=160, height=120)
+    with FakeRobot(make_spec(), meshes=True) as robot:
+        robot.render(path, width=160, height=120)
     assert path.stat().st_size > 0
     with Image.open(path) as image:
         assert image.format == 'PNG' and image.size == (160, 120)
         pixels = np.asarray(image.convert('RGB'), dtype=float)
     assert pixels.std() > 5.0  # the arm is in view, not a blank frame
+
+
+def test_a_robot_without_meshes_refuses_pictures(robot):
+    with pytest.raises(RuntimeError, match='meshes=True'):
+        robot.camera_image(32, 24)
+
+
+@pytest.mark.parametrize('name', ['pepper', 'elenoide', 'romeo'])
+def test_the_arm_moves_the_same_without_meshes(name):
+    """Meshes are for the camera: leaving them out changes no joint motion."""
+    profile = load_profile(name)
+    spec = ArmSpec(urdf=str(profile.urdf), joint_names=profile.joints, lower=profile.lower,
+                   upper=profile.upper, max_velocity=profile.max_velocity,
+                   end_effector_link=profile.end_effector_frame, rest=profile.rest)
+    goal = profile.lower + 0.7 * (profile.upper - profile.lower)
+    runs = []
+    for meshes in (True, False):
+        with FakeRobot(spec, meshes=meshes) as arm:
+            arm.command(profile.joints, goal)
+            runs.append(run_sampled(arm, 0.5)[1])
+    assert np.abs(runs[1] - runs[0]).max() < 1e-9
+    assert np.abs(runs[0][-1] - runs[0][0]).max() > 0.1     # it did move
+
+
+def test_a_robot_in_a_reused_world_moves_as_in_a_new_one(make_spec):
+    spec = make_spec(base_position=(0.123, -0.456, 0.0))     # a place no other test uses
+    goal = REST + 0.4
+    runs, clients = [], []
+    for _ in range(2):
+        with FakeRobot(spec) as arm:
+            clients.append(arm._client)
+            assert np.array_equal(arm.joint_state()[0], REST) and arm.time == 0.0
+            arm.set_marker('hand', (0.5, 0.0, 0.5))
+            arm.command(JOINTS, goal)
+            runs.append(run_sampled(arm, 0.4)[1])
+            arm.reset_joints(REST - 0.2)      # leave the world in another state
+    assert clients[0] == clients[1]          # the second robot took the first one's world
+    assert np.array_equal(runs[0], runs[1])
+    with FakeRobot(spec) as arm:
+        with pytest.raises(KeyError):       # markers went with the robot that set them
+            arm.marker_position('hand')
 
 
 def test_two_robots_coexist_without_interfering(make_spec):

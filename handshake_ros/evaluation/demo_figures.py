@@ -255,7 +255,7 @@ class MeetingScene:
         if base_frame is None and base_position is None:
             base_frame = shipped_base_frame(spec)
         self.spec = spec
-        self.robot = FakeRobot(spec, gravity=False)
+        self.robot = FakeRobot(spec, gravity=False, meshes=True)
         try:
             if posture is None:
                 posture = DEFAULT_POSTURES.get(Path(spec.urdf).stem, {})

@@ -56,6 +56,8 @@ MOTOR_FORCE = 1000.0
 POSITION_GAIN = 1.0
 VELOCITY_GAIN = 1.0
 
+NO_MESHES = p.URDF_IGNORE_VISUAL_SHAPES
+
 
 @dataclass(frozen=True, eq=False)
 class ArmSpec:
@@ -128,6 +130,37 @@ def _quiet_stdout():
         os.close(saved)
 
 
+class _WorldPool:
+    """Physics worlds of closed robots, by arm and place, each with the state saved right
+    after its URDF was loaded: a new robot restores that state and sets itself up as in
+    a new world (test_fake_robot.py checks that it then moves exactly as in one)."""
+
+    MAX_IDLE = 4
+
+    def __init__(self):
+        self._idle = {}     # key -> [(client, body, state id)], oldest first
+
+    def take(self, key):
+        """(client, body, state id) of an idle world for `key`, or three Nones."""
+        worlds = self._idle.get(key)
+        if not worlds:
+            return None, None, None
+        world = worlds.pop()
+        if not worlds:
+            del self._idle[key]
+        return world
+
+    def give(self, key, world):
+        """Keep `world` for `key` if there is room; False: the caller disconnects it."""
+        if sum(len(w) for w in self._idle.values()) >= self.MAX_IDLE:
+            return False
+        self._idle.setdefault(key, []).append(world)
+        return True
+
+
+_WORLDS = _WorldPool()
+
+
 class CommandRejected(ValueError):
     """A joint command the robot refused; the previous target stays in force."""
 
@@ -136,7 +169,12 @@ class FakeRobot:
     """A headless pybullet arm that follows joint commands within its velocity limits,
     at once or (`actuator`) late and lagging like a real one."""
 
-    def __init__(self, spec, physics_rate=240.0, gravity=True, actuator=None):
+    def __init__(self, spec, physics_rate=240.0, gravity=True, actuator=None, meshes=False):
+        """`meshes`: load the URDF's visual meshes, which only the camera (camera_image,
+        render) needs (the motion is the same without them: the collision shapes stay).
+        A closed robot's world is kept for the next robot of the same arm and place
+        (_WorldPool): an evaluation makes one robot per episode, and a mesh-heavy URDF
+        (Romeo's) takes most of a second to load."""
         if not (math.isfinite(physics_rate) and physics_rate > 0.0):
             raise ValueError(f'physics_rate must be > 0, got {physics_rate!r}')
         if not os.path.isfile(spec.urdf):
@@ -146,6 +184,7 @@ class FakeRobot:
             raise ValueError(f'actuator model for {actuator.delay_s.shape[0]} joints, the arm '
                              f'has {count}: {list(spec.joint_names)}')
         self.spec = spec
+        self.meshes = bool(meshes)
         self._rate = float(physics_rate)
         self._dt = 1.0 / self._rate
         self.actuator = actuator
@@ -159,10 +198,18 @@ class FakeRobot:
         self._max_speed_ratio = 0.0
         self.speed_corrections = 0   # physics steps where the speed guard had to act
         self._markers = {}           # name -> (body id, radius, rgba), see set_marker
-        self._client = p.connect(p.DIRECT)
+        self._world_key = (spec.urdf, spec.base_position, spec.base_yaw, self._rate,
+                           bool(gravity), self.meshes)
+        self._client, self._body, self._loaded_state = _WORLDS.take(self._world_key)
         try:
-            self._load(gravity)
+            if self._client is None:
+                self._client = p.connect(p.DIRECT)
+                self._load_world(gravity)
+            else:
+                self._call(p.restoreState, stateId=self._loaded_state)
+            self._load()
         except BaseException:
+            self._loaded_state = None      # a half-made world is not kept
             self.close()
             raise
 
@@ -171,7 +218,7 @@ class FakeRobot:
     def _call(self, fn, *args, **kwargs):
         return fn(*args, physicsClientId=self._client, **kwargs)
 
-    def _load(self, gravity):
+    def _load_world(self, gravity):
         spec = self.spec
         self._call(p.setTimeStep, self._dt)
         self._call(p.setGravity, 0.0, 0.0, -9.81 if gravity else 0.0)
@@ -179,8 +226,13 @@ class FakeRobot:
         with _quiet_stdout():   # pybullet prints URDF importer warnings from C
             self._body = self._call(
                 p.loadURDF, spec.urdf, basePosition=spec.base_position,
-                baseOrientation=orientation, useFixedBase=True)
+                baseOrientation=orientation, useFixedBase=True,
+                flags=0 if self.meshes else NO_MESHES)
+        self._loaded_state = self._call(p.saveState)
 
+    def _load(self):
+        """Check the arm against the URDF and put it at rest, the motors holding it."""
+        spec = self.spec
         joints = {}
         links = {self._call(p.getBodyInfo, self._body)[0].decode(): -1}
         for index in range(self._call(p.getNumJoints, self._body)):
@@ -539,6 +591,9 @@ class FakeRobot:
         overrides pybullet's default light.
         """
         self._require_open()
+        if not self.meshes:
+            raise RuntimeError('this FakeRobot was made without meshes; '
+                               'FakeRobot(..., meshes=True) to take pictures')
         width, height = int(width), int(height)
         if width <= 0 or height <= 0:
             raise ValueError(f'image size must be positive, got {width}x{height}')
@@ -573,12 +628,22 @@ class FakeRobot:
         Image.fromarray(image).save(os.fspath(path), format='PNG')
 
     def close(self):
-        """Disconnect from the physics server; safe to call twice."""
-        if self._client is not None:
-            try:
-                p.disconnect(physicsClientId=self._client)
-            finally:
-                self._client = None
+        """Hand the world back for the next robot of this arm (markers removed), or
+        disconnect from the physics server; safe to call twice."""
+        if self._client is None:
+            return
+        client, self._client = self._client, None
+        try:
+            for body, _, _ in self._markers.values():
+                p.removeBody(body, physicsClientId=client)
+            self._markers = {}
+            if self._loaded_state is not None and _WORLDS.give(
+                    self._world_key, (client, self._body, self._loaded_state)):
+                return
+        except BaseException:
+            p.disconnect(physicsClientId=client)
+            raise
+        p.disconnect(physicsClientId=client)
 
     def __enter__(self):
         return self

@@ -380,3 +380,22 @@ def test_decode_reads_rclpy_style_array_sequences():
                         JOINT_TRAJECTORY, BACKEND)
     trajectory.points[0].positions = array.array('d', [0.75])
     assert decode(trajectory, JOINT_TRAJECTORY).positions.tolist() == [[0.75]]
+
+
+def test_points_poses_and_colours_built_directly_equal_the_generic_make():
+    """The per-joint messages skip `make`'s defaults lookup (every field is given)."""
+    from handshake_ros.wire import cdr
+    from handshake_ros.wire.converters import _colours, _poses
+
+    backend = cdr.backend()
+    rows = np.random.default_rng(2).normal(size=(15, 3))
+    expected = [backend.make('geometry_msgs/msg/Pose',
+                             position=backend.make('geometry_msgs/msg/Point', x=float(x),
+                                                   y=float(y), z=float(z)),
+                             orientation=backend.make('geometry_msgs/msg/Quaternion',
+                                                      x=0.0, y=0.0, z=0.0, w=1.0))
+                for x, y, z in rows]
+    assert _poses(backend, rows) == expected
+    colours = [(0.2, 0.6, 1.0, 1.0), (1.0, 0.3, 0.1, 1.0)]
+    assert _colours(backend, colours) == [
+        backend.make('std_msgs/msg/ColorRGBA', r=r, g=g, b=b, a=a) for r, g, b, a in colours]

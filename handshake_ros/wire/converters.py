@@ -135,15 +135,32 @@ def _point(backend, xyz):
 
 
 def _pose(backend, xyz):
-    # Spelled out so both backends agree; the zero quaternion is invalid in RViz/tf.
-    orientation = backend.make('geometry_msgs/msg/Quaternion', x=0.0, y=0.0, z=0.0, w=1.0)
-    return backend.make('geometry_msgs/msg/Pose', position=_point(backend, xyz),
-                        orientation=orientation)
+    return _poses(backend, (xyz,))[0]
+
+
+def _points(backend, rows):
+    """Points of (n, 3) rows. Every field is given, so the message class is called
+    directly (`make` would look up defaults per message: ~100 messages per skeleton)."""
+    point = backend.message_class('geometry_msgs/msg/Point')
+    return [point(x=x, y=y, z=z) for x, y, z in np.asarray(rows, dtype=float).tolist()]
+
+
+def _poses(backend, rows):
+    """Poses at (n, 3) rows, identity orientation (spelled out so both backends agree; the
+    zero quaternion is invalid in RViz/tf)."""
+    pose = backend.message_class('geometry_msgs/msg/Pose')
+    quaternion = backend.message_class('geometry_msgs/msg/Quaternion')
+    return [pose(position=position, orientation=quaternion(x=0.0, y=0.0, z=0.0, w=1.0))
+            for position in _points(backend, rows)]
 
 
 def _colour(backend, rgba):
-    return backend.make('std_msgs/msg/ColorRGBA', r=float(rgba[0]), g=float(rgba[1]),
-                        b=float(rgba[2]), a=float(rgba[3]))
+    return _colours(backend, (rgba,))[0]
+
+
+def _colours(backend, rows):
+    colour = backend.message_class('std_msgs/msg/ColorRGBA')
+    return [colour(r=float(r), g=float(g), b=float(b), a=float(a)) for r, g, b, a in rows]
 
 
 def _pose_positions(poses):
@@ -166,7 +183,7 @@ def _skeleton_joints(value):
 def encode_skeleton_poses(value, backend):
     joints = _skeleton_joints(value)
     return backend.make(POSE_ARRAY, header=_header(backend, value),
-                        poses=[_pose(backend, xyz) for xyz in joints])
+                        poses=_poses(backend, joints))
 
 
 def decode_skeleton_poses(message):
@@ -188,8 +205,8 @@ def encode_skeleton_markers(value, backend):
             scale=backend.make('geometry_msgs/msg/Vector3', x=scale[0], y=scale[1],
                                z=scale[2]),
             color=_colour(backend, rgba), lifetime=backend.duration(SKELETON_LIFETIME_S),
-            frame_locked=False, points=[_point(backend, xyz) for xyz in points],
-            colors=[_colour(backend, c) for c in colours])
+            frame_locked=False, points=_points(backend, np.reshape(points, (-1, 3))),
+            colors=_colours(backend, colours))
 
     colours = [_HAND_COLOUR if i == UPPER['HandRight'] else _JOINT_COLOUR
                for i in range(NUM_UPPER)]
@@ -226,7 +243,7 @@ def encode_camera_poses(value, backend):
                         f'{bodies * NUM_UPPER // NUM_KINECT} kinect_v2 bodies; send a '
                         f'multiple-of-5 count of upper bodies as kinect_v2 or MarkerArray')
     return backend.make(POSE_ARRAY, header=_header(backend, value),
-                        poses=[_pose(backend, xyz) for xyz in joints.reshape(-1, 3)])
+                        poses=_poses(backend, joints.reshape(-1, 3)))
 
 
 def decode_camera_poses(message):

@@ -68,4 +68,5 @@ def run(args):
         report = run_demo(args.out, args.robot, args.episodes, size, grid, robots,
                           progress=lambda _: bar.update(), actuator=args.actuator)
     print(summary_table(report))
-    print(f'wrote report.json, summary.md, figures and meeting.gif to {args.out}')
+    print(f'wrote report.json, summary.md, figures and meeting.gif to {args.out} in '
+          f'{report["wall_seconds"]:.0f} s')

@@ -13,6 +13,7 @@ actuator models, instead of ideally.
 from dataclasses import replace
 import json
 from pathlib import Path
+import time
 
 import numpy as np
 
@@ -199,6 +200,7 @@ def run_demo(out, robot='pepper', episodes=12, size=(640, 480), grid=GRID_OFFSET
     Files in `out` that an earlier demo wrote and this run does not (another robot's
     interaction figure) are removed at the end; no other file is touched.
     """
+    started = time.perf_counter()
     out = Path(out)
     step = progress or (lambda _: None)
     profile = load_profile(robot)
@@ -276,6 +278,7 @@ def run_demo(out, robot='pepper', episodes=12, size=(640, 480), grid=GRID_OFFSET
         report.setdefault('spatial_final_error_m', {})[name] = summarise(errors)
         figures.append((f'Spatial robustness: {name}', f'spatial_{name}.png'))
         step('spatial')
+    report['wall_seconds'] = round(time.perf_counter() - started, 1)
     (out / 'report.json').write_text(json.dumps(report, indent=1) + '\n')
     write_summary(out, report, figures)
     for name in sorted(earlier - set(names)):

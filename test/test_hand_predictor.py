@@ -1,3 +1,5 @@
+"""The hand predictor: the torch network training fits, the numpy model the run time
+uses (batch forward and online step, both against the torch forward), its files."""
 import json
 
 import numpy as np
@@ -6,23 +8,47 @@ import torch
 
 from handshake_ros.core.kinect_joints import UPPER
 from handshake_ros.learning.hand_baselines import constant_velocity, last_observed
-from handshake_ros.learning.hand_predictor import (frame_features, HandPredictor,
-                                                   load_predictor, masked_mse,
-                                                   OnlineHandPredictor, pad_sequences,
-                                                   PredictorConfig, save_predictor,
+from handshake_ros.learning.hand_predictor import (frame_features, load_predictor,
+                                                   OnlineHandPredictor, PredictorConfig,
+                                                   PredictorModel, save_predictor,
                                                    sequence_features)
+from handshake_ros.learning.held_out_checks import final_hand_errors, predict_sequences
 from handshake_ros.learning.partner_sequences import PartnerSequence
-from handshake_ros.learning.predictor_training import (final_hand_errors, predict_sequences,
-                                                       train_predictor, TrainingSettings,
+from handshake_ros.learning.predictor_network import (convert_checkpoint, HandPredictor,
+                                                      masked_mse, pad_sequences)
+from handshake_ros.learning.predictor_training import (train_predictor, TrainingSettings,
                                                        turned_arms)
 
 
-def random_model(seed=0):
+def random_network(seed=0, config=PredictorConfig()):
     torch.manual_seed(seed)
-    model = HandPredictor()
+    network = HandPredictor(config)
     rng = np.random.default_rng(seed)
-    model.set_normalisation(rng.normal(0.2, 0.5, (200, 45)), rng.normal(0.4, 0.1, (200, 3)))
-    return model.eval()
+    network.set_normalisation(rng.normal(0.2, 0.5, (200, 45)), rng.normal(0.4, 0.1, (200, 3)))
+    return network.eval()
+
+
+def torch_forward(network, joints):
+    """The torch network on (B, T, 45) numpy joints, as float64 numpy."""
+    with torch.no_grad():
+        return network(torch.as_tensor(joints, dtype=torch.float32)).double().numpy()
+
+
+def torch_steps(network, joints, elapsed):
+    """The torch LSTM fed one frame at a time, its state carried, the features taken as
+    the online predictor is told (`frame_features`, steps over `elapsed` periods)."""
+    config, hc, previous, out = network.config, None, None, []
+    with torch.no_grad():
+        for frame, periods in zip(joints, elapsed):
+            frame = frame.reshape(15, 3)
+            x = torch.as_tensor(frame_features(frame, previous, config, periods),
+                                dtype=torch.float32)
+            h, hc = network.lstm(((x - network.input_mean) / network.input_std)[None, None],
+                                 hc)
+            y = (network.head(h) * network.output_std + network.output_mean)[0, 0].double()
+            out.append(y.numpy() + (frame[UPPER['HandRight']] if config.residual else 0))
+            previous = frame
+    return np.array(out)
 
 
 def toy_sequences(count, seed=0):
@@ -43,7 +69,7 @@ def toy_sequences(count, seed=0):
 
 @torch.no_grad()
 def test_shapes_and_padding_never_change_the_loss():
-    model = random_model()
+    model = random_network()
     seqs = [np.random.default_rng(i).normal(size=(n, 45)) for i, n in enumerate((5, 9, 7))]
     inputs, mask = pad_sequences(seqs)
     assert inputs.shape == (3, 9, 45) and mask.sum() == 21
@@ -62,31 +88,74 @@ def test_shapes_and_padding_never_change_the_loss():
     assert float(masked_mse(out, labels, mask)) != pytest.approx(float(loss), rel=1e-6)
 
 
-def test_online_equals_batch_and_is_deterministic():
-    model = random_model(1)
-    joints = np.random.default_rng(2).normal(0.3, 0.4, (40, 15, 3))
-    with torch.no_grad():
-        batch = model(torch.tensor(joints.reshape(1, 40, 45), dtype=torch.float32))[0].numpy()
+def test_numpy_batch_and_online_equal_the_torch_forward_and_are_deterministic():
+    network = random_network(1)
+    model = network.to_model()
+    joints = np.random.default_rng(2).normal(0.3, 0.4, (3, 40, 15, 3))
+    expected = torch_forward(network, joints.reshape(3, 40, 45))
+    batch = model.predict(joints)
+    assert batch.shape == (3, 40, 3) and np.abs(batch - expected).max() < 1e-5
     online = OnlineHandPredictor(model)
-    first = np.array([online.step(j) for j in joints])
-    assert np.abs(first - batch).max() < 1e-5
+    first = np.array([online.step(j) for j in joints[0]])
+    assert first.dtype == np.float64 and np.abs(first - expected[0]).max() < 1e-5
     online.reset()
-    again = np.array([online.step(j) for j in joints])
+    again = np.array([online.step(j.reshape(45)) for j in joints[0]])
     assert np.array_equal(first, again) and online.steps == 40
 
 
+def test_the_network_and_the_model_carry_the_same_weights():
+    network = random_network(2)
+    model = network.to_model()
+    assert isinstance(model, PredictorModel) and model.config == network.config
+    back = HandPredictor.from_model(model)
+    assert not back.training
+    for name, value in network.state_dict().items():
+        assert torch.equal(back.state_dict()[name], value)
+        assert np.array_equal(model.weights[name], value.numpy())
+
+
 def test_save_load_round_trip_and_bad_files(tmp_path):
-    model = random_model(3)
-    save_predictor(model, tmp_path / 'p.pt')
-    loaded = load_predictor(tmp_path / 'p.pt')
-    x = torch.randn(2, 6, 45)
-    with torch.no_grad():
-        assert torch.equal(model(x), loaded(x))
-    assert not loaded.training
-    (tmp_path / 'bad.pt').write_bytes(b'not a checkpoint')
+    network = random_network(3)
+    save_predictor(network.to_model(), tmp_path / 'p.npz')
+    assert sorted(f.name for f in tmp_path.iterdir()) == ['p.json', 'p.npz']
+    loaded = load_predictor(tmp_path / 'p.npz')
+    for name, value in network.state_dict().items():
+        assert loaded.weights[name].dtype == np.float32
+        assert np.array_equal(loaded.weights[name], value.numpy())
+    x = np.random.default_rng(0).normal(size=(2, 6, 45))
+    np.testing.assert_allclose(loaded.predict(x), torch_forward(network, x), atol=1e-5)
+    # Any suffix names the same model; saving again replaces both files.
+    assert np.array_equal(load_predictor(tmp_path / 'p.pt').predict(x), loaded.predict(x))
+    save_predictor(random_network(4).to_model(), tmp_path / 'p.npz')
+    assert not np.array_equal(load_predictor(tmp_path / 'p.npz').predict(x), loaded.predict(x))
+    assert sorted(f.name for f in tmp_path.iterdir()) == ['p.json', 'p.npz']
+    with pytest.raises(ValueError, match='saved as .npz'):
+        save_predictor(loaded, tmp_path / 'q.pt')
+    (tmp_path / 'bad.npz').write_bytes(b'not a checkpoint')
     (tmp_path / 'bad.json').write_text((tmp_path / 'p.json').read_text())
-    with pytest.raises(ValueError, match='bad.pt'):
-        load_predictor(tmp_path / 'bad.pt')
+    with pytest.raises(ValueError, match='bad.npz'):
+        load_predictor(tmp_path / 'bad.npz')
+
+
+def test_a_torch_checkpoint_of_before_still_loads_and_converts_to_the_same_weights(tmp_path):
+    network = random_network(5)
+    save_predictor(network.to_model(), tmp_path / 'p.npz')
+    (tmp_path / 'p.npz').unlink()
+    torch.save(network.state_dict(), tmp_path / 'p.pt')
+    old = load_predictor(tmp_path / 'p.pt')
+    for name, value in network.state_dict().items():
+        assert np.array_equal(old.weights[name], value.numpy())
+    assert convert_checkpoint(tmp_path / 'p.pt') == tmp_path / 'p.npz'
+    new = load_predictor(tmp_path / 'p.npz')
+    for name, value in old.weights.items():
+        assert new.weights[name].dtype == value.dtype and np.array_equal(new.weights[name],
+                                                                         value)
+    with pytest.raises(ValueError, match='already exists'):
+        convert_checkpoint(tmp_path / 'p.pt')
+    # With both files the .npz is the model: the .pt would need torch.
+    torch.save(random_network(6).state_dict(), tmp_path / 'p.pt')
+    assert np.array_equal(load_predictor(tmp_path / 'p.pt').weights['head.bias'],
+                          new.weights['head.bias'])
 
     class Evil:
         def __reduce__(self):
@@ -120,6 +189,21 @@ def test_a_short_training_run_learns():
     assert errors['25'] < stay['25']
 
 
+def test_the_held_out_predictions_equal_the_torch_forward_on_ragged_sequences():
+    # What `handshake train` and `evaluate` report: before, the torch network on a
+    # padded float32 batch; now the numpy forward, without torch.
+    network = random_network(7, PredictorConfig(hand_motion=True))
+    sequences = toy_sequences(9, 3)
+    inputs, _ = pad_sequences([s.joints.reshape(len(s.joints), -1) for s in sequences])
+    with torch.no_grad():
+        padded = network(inputs).double().numpy()
+    predictions = predict_sequences(network.to_model(), sequences)
+    assert len({len(s.joints) for s in sequences}) > 1
+    for prediction, expected, sequence in zip(predictions, padded, sequences):
+        assert prediction.shape == (len(sequence.joints), 3)
+        np.testing.assert_allclose(prediction, expected[:len(sequence.joints)], atol=1e-5)
+
+
 def test_baselines():
     hand = np.linspace([0.0, 0.0, 0.0], [0.3, 0.0, 0.3], 10)
     assert np.array_equal(last_observed(hand), hand)
@@ -130,21 +214,45 @@ def test_baselines():
 
 @pytest.mark.parametrize('meta, weights, message', [
     ('[1, 2]', None, 'not a version 1'),
-    (None, 'tensor', 'not a state_dict'),
     ('{"format": "handshake_hand_predictor", "version": 1, "config": {"size": 3}}', None,
      'config must be'),
     (None, 'junk', 'cannot read weights'),
+    (None, 'npy', 'not an .npz archive'),
+    (None, 'pickled', 'cannot read weights'),
+    (None, 'renamed', r"missing \['head.bias'\], unexpected \['head.bias_old'\]"),
+    (None, 'integers', 'head.bias must be an array of floats, got int64'),
+    (None, 'huge', 'head.bias takes 8000128 bytes'),
+    (None, 'pt tensor', 'not a state_dict'),
 ])
 def test_corrupt_model_files_are_clear_errors(tmp_path, meta, weights, message):
-    save_predictor(random_model(4), tmp_path / 'p.pt')
+    path = tmp_path / 'p.npz'
+    save_predictor(random_network(4).to_model(), path)
+    arrays = dict(np.load(path))
     if meta is not None:
         (tmp_path / 'p.json').write_text(meta)
-    if weights == 'tensor':
+    if weights == 'junk':
+        path.write_bytes(b'PK\x03\x04 definitely not a zip')
+    elif weights == 'npy':
+        with open(path, 'wb') as stream:
+            np.save(stream, arrays['head.bias'])
+    elif weights == 'pickled':
+        arrays['head.bias'] = np.array([{'x': 1}, 2, 3], dtype=object)
+        np.savez(path, **arrays, allow_pickle=True)
+    elif weights == 'renamed':
+        arrays['head.bias_old'] = arrays.pop('head.bias')
+        np.savez(path, **arrays)
+    elif weights == 'integers':
+        arrays['head.bias'] = np.arange(3)
+        np.savez(path, **arrays)
+    elif weights == 'huge':   # refused before it is read
+        arrays['head.bias'] = np.zeros(10 ** 6)
+        np.savez(path, **arrays)
+    elif weights == 'pt tensor':
+        path.unlink()
         torch.save(torch.zeros(3), tmp_path / 'p.pt')
-    elif weights == 'junk':
-        (tmp_path / 'p.pt').write_bytes(b'PK\x03\x04 definitely not a zip')
-    with pytest.raises(ValueError, match=message):
-        load_predictor(tmp_path / 'p.pt')
+    with pytest.raises(ValueError, match=message) as info:
+        load_predictor(path)
+    assert '\n' not in str(info.value)
 
 
 def test_settings_must_be_finite():
@@ -158,36 +266,37 @@ def test_settings_must_be_finite():
     ('arm_from_shoulder', True, True), ('arm_from_shoulder', True, False),
     ('right_arm', True, False), ('right_arm', False, True),
     ('upper_body', True, False), ('upper_body', False, False)])
-def test_every_input_and_output_choice_runs_online_as_in_batch(features, residual, hand_motion):
-    torch.manual_seed(3)
-    model = HandPredictor(PredictorConfig(features=features, residual=residual,
-                                          hand_motion=hand_motion))
+def test_every_input_and_output_choice_runs_online_as_the_torch_lstm(
+        features, residual, hand_motion):
+    network = random_network(3, PredictorConfig(features=features, residual=residual,
+                                                hand_motion=hand_motion, layers=3))
+    model = network.to_model()
     rng = np.random.default_rng(3)
-    model.set_normalisation(rng.normal(0.2, 0.5, (100, 45)), rng.normal(0.4, 0.1, (100, 3)))
     joints = rng.normal(0.1, 0.3, (12, 15, 3))
-    with torch.no_grad():
-        batch = model.eval()(torch.from_numpy(joints.reshape(1, 12, 45)).float())[0].numpy()
+    batch = torch_forward(network, joints.reshape(1, 12, 45))[0]
+    np.testing.assert_allclose(model.predict(joints[None])[0], batch, atol=1e-5)
     online = OnlineHandPredictor(model)
-    np.testing.assert_allclose([online.step(j) for j in joints], batch, atol=1e-4)
+    np.testing.assert_allclose([online.step(j) for j in joints], batch, atol=1e-5)
+    # Frames lost in between: the hand's step is taken per frame period, as trained.
+    elapsed = rng.choice([1.0, 2.0, 3.5, 0.25, 1e-6], size=12)
+    online.reset()
+    np.testing.assert_allclose([online.step(j, e) for j, e in zip(joints, elapsed)],
+                               torch_steps(network, joints, elapsed), atol=1e-5)
 
 
 def test_the_right_arm_model_ignores_the_rest_of_the_skeleton_and_adds_to_the_hand():
     # Trackers disagree on the torso, hips and head; the reach is in the arm. Moving
     # those joints changes nothing; moving the whole arm with its SpineShoulder moves
     # the prediction with it, as far as the hand (the residual output).
-    torch.manual_seed(4)
-    model = HandPredictor(PredictorConfig())
+    model = random_network(4).to_model()
     rng = np.random.default_rng(4)
-    model.set_normalisation(rng.normal(0.2, 0.5, (100, 45)), rng.normal(0.4, 0.1, (100, 3)))
     joints = rng.normal(0.1, 0.3, (1, 10, 15, 3))
     other = joints.copy()
     others = [UPPER[n] for n in ('SpineBase', 'SpineMid', 'Neck', 'Head', 'ShoulderLeft',
                                  'ElbowLeft', 'WristLeft', 'HandLeft', 'HipLeft', 'HipRight')]
     other[:, :, others] += rng.normal(0, 0.2, (1, 10, len(others), 3))
     shifted = joints + np.array([0.05, -0.02, 0.1])
-    with torch.no_grad():
-        out = [model.double().eval()(torch.from_numpy(j.reshape(1, 10, 45))).numpy()
-               for j in (joints, other, shifted)]
+    out = [model.predict(j) for j in (joints, other, shifted)]
     np.testing.assert_allclose(out[1], out[0], atol=1e-9)
     np.testing.assert_allclose(out[2], out[0] + [0.05, -0.02, 0.1], atol=1e-9)
 
@@ -200,13 +309,11 @@ def test_hand_motion_is_the_hands_step_since_the_frame_before():
     np.testing.assert_array_equal(features[..., :9], posture)
     np.testing.assert_array_equal(features[:, 0, 9:], 0.0)
     np.testing.assert_allclose(features[:, 1:, 9:], np.diff(joints[:, :, 11], axis=1))
-    as_torch = sequence_features(torch.from_numpy(joints), PredictorConfig(hand_motion=True))
-    np.testing.assert_allclose(as_torch.numpy(), features)
     # A moved-on posture with the same step gives the same motion features, and the
     # online predictor starts every episode from a zero step.
-    model = HandPredictor(PredictorConfig(hand_motion=True))
-    model.set_normalisation([j.reshape(6, 45) for j in joints], np.zeros((12, 3)))
-    online = OnlineHandPredictor(model)
+    network = HandPredictor(PredictorConfig(hand_motion=True))
+    network.set_normalisation([j.reshape(6, 45) for j in joints], np.zeros((12, 3)))
+    online = OnlineHandPredictor(network.to_model())
     first = online.step(joints[0, 0])
     online.step(joints[0, 1])
     online.reset()
@@ -257,19 +364,19 @@ def test_a_model_with_hand_motion_learns_how_far_a_moving_hand_still_goes():
 
 
 def test_a_version_1_model_file_is_the_papers_model(tmp_path):
-    model = HandPredictor(PredictorConfig(features='upper_body', residual=False))
-    save_predictor(model, tmp_path / 'old.pt')
+    model = HandPredictor(PredictorConfig(features='upper_body', residual=False)).to_model()
+    save_predictor(model, tmp_path / 'old.npz')
     meta = json.loads((tmp_path / 'old.json').read_text())
     meta['version'] = 1
     del meta['config']['features'], meta['config']['residual']
     (tmp_path / 'old.json').write_text(json.dumps(meta))
-    loaded = load_predictor(tmp_path / 'old.pt')
+    loaded = load_predictor(tmp_path / 'old.npz')
     assert loaded.config.features == 'upper_body' and loaded.config.residual is False
     meta['version'] = 2
     meta['config']['features'] = 'left_leg'
     (tmp_path / 'old.json').write_text(json.dumps(meta))
     with pytest.raises(ValueError, match='old.json.*features must be one of'):
-        load_predictor(tmp_path / 'old.pt')
+        load_predictor(tmp_path / 'old.npz')
 
 
 def test_direction_augmentation_turns_the_arm_about_the_shoulder_and_nothing_else():

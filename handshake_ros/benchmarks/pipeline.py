@@ -38,7 +38,6 @@ import time
 from unittest import mock
 
 import numpy as np
-import torch
 
 from handshake_ros.control import live_prediction, reaching_controller
 from handshake_ros.control.live_prediction import LivePrediction
@@ -85,12 +84,17 @@ def _loaded_openblas():
 
 @contextmanager
 def single_threaded(torch_threads=1):
-    """torch and every loaded OpenBLAS on one thread while measuring, restored after.
+    """torch (when installed: the reference runs it) and every loaded OpenBLAS on one
+    thread while measuring, restored after.
 
     numpy and scipy each bundle an OpenBLAS with a thread per core; with other work on
     the cores, its workers stretched the slowest 1 % of scipy's L-BFGS-B solves from
     about 9 ms to 60-200 ms here. Yields the number of BLAS libraries limited."""
-    previous_torch = torch.get_num_threads()
+    try:
+        import torch
+    except ImportError:
+        torch = None
+    previous_torch = torch.get_num_threads() if torch is not None else None
     restore = []
     for path in _loaded_openblas():
         library = ctypes.CDLL(path)
@@ -101,11 +105,13 @@ def single_threaded(torch_threads=1):
                 restore.append((setter, getter()))
                 setter(1)
                 break
-    torch.set_num_threads(torch_threads)
+    if torch is not None:
+        torch.set_num_threads(torch_threads)
     try:
         yield len(restore)
     finally:
-        torch.set_num_threads(previous_torch)
+        if torch is not None:
+            torch.set_num_threads(previous_torch)
         for setter, count in restore:
             setter(count)
 
@@ -169,10 +175,16 @@ def frame_stream(episodes, frames):
 
 class HistoryRerunPredictor:
     """The earlier public approach: the torch LSTM re-run over the whole history of the
-    interaction at every frame (the interface of `OnlineHandPredictor`)."""
+    interaction at every frame (the interface of `OnlineHandPredictor`), with the
+    model's weights; torch is imported here, not at run time."""
 
     def __init__(self, model):
-        self.model = model.eval()
+        import torch
+
+        from handshake_ros.learning.predictor_network import HandPredictor
+
+        self._torch = torch
+        self.network = HandPredictor.from_model(model)
         self.reset()
 
     def reset(self):
@@ -182,8 +194,8 @@ class HistoryRerunPredictor:
     def step(self, joints, elapsed_frames=1.0):
         """`elapsed_frames` is not used: the history is re-run as it came, as then."""
         self._history.append(np.asarray(joints, dtype=np.float32).reshape(-1))
-        with torch.no_grad():
-            out = self.model(torch.from_numpy(np.stack(self._history))[None])
+        with self._torch.no_grad():
+            out = self.network(self._torch.from_numpy(np.stack(self._history))[None])
         self.steps += 1
         return out[0, -1].double().numpy()
 
@@ -355,7 +367,6 @@ def benchmark_pipeline(model, promp, profile, episodes, frames=10000,
         reference_frames = max(frames // 5, warmup)
     reference_frames = max(1, min(int(reference_frames), frames))
     settings = controller_settings(profile)
-    model = model.eval()
     stream = frame_stream(episodes, warmup + frames)
     totals, reaching, ours, _, _ = run_pipeline(
         ReachingPipeline(model, promp, profile, settings), stream, profile)

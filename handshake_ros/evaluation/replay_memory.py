@@ -3,8 +3,8 @@
 One recording is looped through the whole simulation graph (skeleton_replay with
 `loop`, each play a new interaction) for a given number of camera frames. Reported:
 the process's peak RSS before and after (`ru_maxrss`), its current RSS and the traced
-Python allocations (tracemalloc, numpy buffers included; torch, pybullet and Pinocchio
-memory is not traced) after the first 10 % of the frames and at the end (each after a
+Python allocations (tracemalloc, numpy buffers included; pybullet and Pinocchio memory
+is not traced) after the first 10 % of the frames and at the end (each after a
 full garbage collection), their growth in between, the tracemalloc peak, and the
 frames published against the skeletons and commands that came out (in-process nothing
 should be lost).

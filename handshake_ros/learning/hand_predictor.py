@@ -20,21 +20,23 @@ population and one tracker has to work on others:
   hand now. Late in a reach the answer is then "about here", whatever the people the
   model was trained on; the network only has to learn how far a moving hand still goes.
 
-Input and output normalisation live in the module's buffers, so one `state_dict`
-(loaded with `weights_only=True`) carries everything the network needs.
+The model (`PredictorModel`) is its config and its weights, numpy arrays named as in
+the torch network's state_dict (`predictor_network`, which only training and the
+benchmarks' torch reference import): input and output normalisation included, so one
+`.npz` (read with `allow_pickle=False`) beside one `.json` carries everything. The run
+time never imports torch: a robot's computer need not carry a 700 MB framework for a
+2 x 64 LSTM. A torch checkpoint (`.pt`) of before is still read where torch is installed.
 
-Online use (`OnlineHandPredictor`) runs the same weights in numpy and carries the
-hidden state, so a new frame costs one step; torch's per-call overhead for batch 1
-is several times the arithmetic.
+Online use (`OnlineHandPredictor`) carries the hidden state, so a new frame costs one
+step; torch's per-call overhead for batch 1 is several times the arithmetic.
 """
 from dataclasses import asdict, dataclass
 import json
 from pathlib import Path
 
 import numpy as np
-import torch
-from torch import nn
 
+from handshake_ros.core.atomic_files import staged_files
 from handshake_ros.core.kinect_joints import UPPER, UPPER_BODY_JOINTS
 
 INPUT_SIZE = 3 * len(UPPER_BODY_JOINTS)
@@ -120,10 +122,7 @@ def sequence_features(joints, config):
     posture = joint_features(joints, config.features)
     if not config.hand_motion:
         return posture
-    steps = hand_steps(joints)
-    if isinstance(posture, torch.Tensor):
-        return torch.cat([posture, steps], dim=-1)
-    return np.concatenate([posture, steps], axis=-1)
+    return np.concatenate([posture, hand_steps(joints)], axis=-1)
 
 
 def frame_features(joints, previous, config, elapsed_frames=1.0):
@@ -137,81 +136,101 @@ def frame_features(joints, previous, config, elapsed_frames=1.0):
     return np.concatenate([posture, step])
 
 
-class HandPredictor(nn.Module):
-    """Sequence (B, T, 45) of body-frame joints -> (B, T, 3) final-hand predictions."""
+def weight_shapes(config):
+    """Name -> shape of every array of a model: the torch network's state_dict (gates in
+    torch's order input, forget, cell, output), normalisation included."""
+    gates, features = 4 * config.hidden, config.feature_size
+    shapes = {'input_mean': (features,), 'input_std': (features,),
+              'output_mean': (3,), 'output_std': (3,)}
+    for layer in range(config.layers):
+        shapes[f'lstm.weight_ih_l{layer}'] = (gates, features if layer == 0 else config.hidden)
+        shapes[f'lstm.weight_hh_l{layer}'] = (gates, config.hidden)
+        shapes[f'lstm.bias_ih_l{layer}'] = (gates,)
+        shapes[f'lstm.bias_hh_l{layer}'] = (gates,)
+    shapes['head.weight'] = (3, config.hidden)
+    shapes['head.bias'] = (3,)
+    return shapes
 
-    def __init__(self, config=PredictorConfig()):
-        super().__init__()
-        self.config = config
-        self.lstm = nn.LSTM(config.feature_size, config.hidden, config.layers,
-                            batch_first=True,
-                            dropout=config.dropout if config.layers > 1 else 0.0)
-        self.head = nn.Linear(config.hidden, 3)
-        self.register_buffer('input_mean', torch.zeros(config.feature_size))
-        self.register_buffer('input_std', torch.ones(config.feature_size))
-        self.register_buffer('output_mean', torch.zeros(3))
-        self.register_buffer('output_std', torch.ones(3))
 
-    def set_normalisation(self, joints, labels):
-        """Statistics of the training frames: joints (N, 45), or a list of sequences
-        (T_i, 45) (needed for the hand's steps), and each frame's label (N, 3), the
-        final hand of its sequence."""
-        sequences = [joints] if not isinstance(joints, (list, tuple)) else joints
-        sequences = [np.asarray(j, dtype=float).reshape(len(j), -1, 3) for j in sequences]
-        inputs = np.concatenate([sequence_features(j, self.config) for j in sequences])
-        frames = np.concatenate(sequences)
-        outputs = np.asarray(labels, dtype=float)
-        if self.config.residual:
-            outputs = outputs - frames[:, HAND]
-        with torch.no_grad():
-            self.input_mean.copy_(torch.as_tensor(inputs.mean(axis=0)))
-            self.input_std.copy_(torch.as_tensor(np.maximum(inputs.std(axis=0), 1e-3)))
-            self.output_mean.copy_(torch.as_tensor(outputs.mean(axis=0)))
-            self.output_std.copy_(torch.as_tensor(np.maximum(outputs.std(axis=0), 1e-3)))
+def _sigmoid(x):
+    """The logistic function through tanh: no overflow for any float."""
+    return 0.5 + 0.5 * np.tanh(0.5 * x)
 
-    def forward(self, joints):
-        joints = joints.reshape(*joints.shape[:-1], -1, 3)
-        features = sequence_features(joints, self.config)
-        hidden, _ = self.lstm((features - self.input_mean) / self.input_std)
-        out = self.head(hidden) * self.output_std + self.output_mean
+
+@dataclass(frozen=True, eq=False)
+class PredictorModel:
+    """A trained hand predictor without torch: its config and its weights (arrays named
+    and shaped as `weight_shapes` says, kept as stored; computed in float64)."""
+    config: PredictorConfig
+    weights: dict
+
+    def predict(self, joints):
+        """Sequences (B, T, 45) or (B, T, 15, 3) -> (B, T, 3) final-hand predictions at
+        every step: the torch network's forward pass, in numpy."""
+        joints = np.asarray(joints, dtype=float)
+        joints = joints.reshape(*joints.shape[:2], -1, 3)
+        w = {name: np.asarray(value, dtype=float) for name, value in self.weights.items()}
+        x = (sequence_features(joints, self.config) - w['input_mean']) / w['input_std']
+        n = self.config.hidden
+        for layer in range(self.config.layers):
+            projected = (x @ w[f'lstm.weight_ih_l{layer}'].T + w[f'lstm.bias_ih_l{layer}']
+                         + w[f'lstm.bias_hh_l{layer}'])
+            recurrent = w[f'lstm.weight_hh_l{layer}'].T
+            h = np.zeros((len(x), n))
+            c = np.zeros((len(x), n))
+            x = np.empty((*projected.shape[:2], n))
+            for t in range(projected.shape[1]):
+                gates = projected[:, t] + h @ recurrent
+                c = (_sigmoid(gates[:, n:2 * n]) * c
+                     + _sigmoid(gates[:, :n]) * np.tanh(gates[:, 2 * n:3 * n]))
+                h = x[:, t] = _sigmoid(gates[:, 3 * n:]) * np.tanh(c)
+        out = (x @ w['head.weight'].T + w['head.bias']) * w['output_std'] + w['output_mean']
         return out + joints[..., HAND, :] if self.config.residual else out
 
 
-def masked_mse(prediction, label, mask):
-    """Mean squared error (m^2) over the valid steps only; padding never counts."""
-    error = ((prediction - label[:, None, :]) ** 2).sum(dim=-1)
-    return (error * mask).sum() / mask.sum().clamp(min=1)
-
-
-def pad_sequences(sequences):
-    """Ragged (T_i, 45) arrays -> padded float32 tensor (B, T_max, 45) and mask (B, T_max)."""
-    longest = max(len(s) for s in sequences)
-    batch = np.zeros((len(sequences), longest, INPUT_SIZE), dtype=np.float32)
-    mask = np.zeros((len(sequences), longest), dtype=np.float32)
-    for i, s in enumerate(sequences):
-        batch[i, :len(s)] = s
-        mask[i, :len(s)] = 1.0
-    return torch.from_numpy(batch), torch.from_numpy(mask)
+def _model_description(config):
+    return {'input': 'partner upper-body joints (order: {}) in the partner body frame, m; '
+                     'the LSTM sees the {} features'.format(', '.join(UPPER_BODY_JOINTS),
+                                                            config.features),
+            'output': 'partner final right-hand position in the same frame, m' + (
+                ' (the hand now plus its predicted remaining displacement)'
+                if config.residual else '')}
 
 
 def save_predictor(model, path):
-    """Weights as a state_dict (`.pt`) and the config beside it (`.json`)."""
+    """Weights as an `.npz` of plain arrays at `path`, the config beside it (`.json`);
+    both appear at once or not at all (the files there before stay until then)."""
     path = Path(path)
-    torch.save(model.state_dict(), path)
+    if path.suffix != '.npz':
+        raise ValueError(f'hand predictor {path}: the weights are saved as .npz')
     meta = {'format': MODEL_FORMAT, 'version': MODEL_VERSION, 'config': asdict(model.config),
-            'input': 'partner upper-body joints (order: {}) in the partner body frame, m; '
-                     'the LSTM sees the {} features'.format(', '.join(UPPER_BODY_JOINTS),
-                                                            model.config.features),
-            'output': 'partner final right-hand position in the same frame, m' + (
-                ' (the hand now plus its predicted remaining displacement)'
-                if model.config.residual else '')}
-    path.with_suffix('.json').write_text(json.dumps(meta, indent=1) + '\n')
+            **_model_description(model.config)}
+    with staged_files(path, path.with_suffix('.json')) as (weights, config):
+        with open(weights, 'wb') as stream:
+            np.savez(stream, **{name: np.asarray(value) for name, value
+                                in model.weights.items()})
+        config.write_text(json.dumps(meta, indent=1) + '\n')
 
 
 def load_predictor(path):
-    """A HandPredictor in eval mode; never unpickles arbitrary objects."""
+    """The model whose files are named by `path` (any suffix): the config STEM.json and
+    the weights STEM.npz, or, when there is no .npz, a torch checkpoint STEM.pt of
+    earlier versions (read with torch, which must then be installed). Never unpickles
+    anything; refuses, in one line naming the file, weights that do not fit the config
+    or that compute NaN."""
     path = Path(path)
-    meta_path = path.with_suffix('.json')
+    config = _read_config(path.with_suffix('.json'))
+    arrays, legacy = path.with_suffix('.npz'), path.with_suffix('.pt')
+    if arrays.is_file() or not legacy.is_file():
+        source, weights = arrays, _read_arrays(arrays, config)
+    else:
+        source, weights = legacy, _read_checkpoint(legacy)
+    model = PredictorModel(config, _fitting(weights, config, source))
+    _check_computes(model, source)
+    return model
+
+
+def _read_config(meta_path):
     try:
         meta = json.loads(meta_path.read_text())
     except (OSError, ValueError) as error:
@@ -227,41 +246,90 @@ def load_predictor(path):
     if meta['version'] == 1:
         config = {**config, **VERSION_1_CONFIG}
     try:
-        model = HandPredictor(PredictorConfig(**config))
+        return PredictorConfig(**config)
     except (TypeError, ValueError) as error:
         raise ValueError(f'{meta_path}: {error}') from error
+
+
+#: Bytes an .npy member may take beyond its float64 data (its header is at most 64 kB).
+_NPY_HEADER_BYTES = 65536 + 16
+
+
+def _read_arrays(path, config):
+    """The arrays of an .npz, each checked for size before it is read: a hostile file
+    cannot make us decompress gigabytes."""
+    shapes = weight_shapes(config)
     try:
-        state = torch.load(path, map_location='cpu', weights_only=True)
-    except Exception as error:  # torch raises many types for a corrupt or hostile file
+        archive = np.load(path, allow_pickle=False)
+    except Exception as error:  # numpy and zipfile raise many types for a corrupt file
         raise ValueError(f'hand predictor {path}: cannot read weights ({error})') from error
-    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor)
-                                              for v in state.values()):
-        raise ValueError(f'hand predictor {path}: not a state_dict of tensors')
+    if not isinstance(archive, np.lib.npyio.NpzFile):
+        raise ValueError(f'hand predictor {path}: cannot read weights (not an .npz archive)')
+    with archive:
+        _check_names(set(archive.files), shapes, path)
+        for name, shape in shapes.items():
+            size = archive.zip.getinfo(f'{name}.npy').file_size
+            if size > 8 * int(np.prod(shape)) + _NPY_HEADER_BYTES:
+                raise ValueError(f'hand predictor {path}: weights do not fit the config: '
+                                 f'{name} takes {size} bytes, more than shape {shape} can')
+        try:
+            return {name: archive[name] for name in shapes}
+        except Exception as error:  # object arrays, truncated members, bad headers
+            raise ValueError(f'hand predictor {path}: cannot read weights '
+                             f'({error})') from error
+
+
+def _read_checkpoint(path):
     try:
-        model.load_state_dict(state)
-    except RuntimeError as error:
-        raise ValueError(f'hand predictor {path}: weights do not fit the config: '
-                         f'{" ".join(str(error).split())}') from error
-    _check_computes(model.eval(), path)
-    return model
+        from handshake_ros.learning.predictor_network import read_checkpoint
+    except ImportError as error:
+        raise ValueError(f'hand predictor {path} is a torch checkpoint and torch is not '
+                         f'installed ({error}): install torch, or convert it once where '
+                         f'torch is: python -m handshake_ros.learning.predictor_network '
+                         f'{path}') from error
+    return read_checkpoint(path)
+
+
+def _check_names(names, shapes, path):
+    missing, unexpected = sorted(set(shapes) - names), sorted(names - set(shapes))
+    if missing or unexpected:
+        raise ValueError(f'hand predictor {path}: weights do not fit the config: missing '
+                         f'{missing}, unexpected {unexpected}')
+
+
+def _fitting(weights, config, path):
+    """`weights` if they are the config's arrays, real floats of the right shapes."""
+    shapes = weight_shapes(config)
+    _check_names(set(weights), shapes, path)
+    for name, shape in shapes.items():
+        value = weights[name]
+        if not isinstance(value, np.ndarray) or value.dtype.kind != 'f':
+            raise ValueError(f'hand predictor {path}: {name} must be an array of floats, '
+                             f'got {getattr(value, "dtype", type(value).__name__)}')
+        if value.shape != shape:
+            raise ValueError(f'hand predictor {path}: weights do not fit the config: {name} '
+                             f'has shape {value.shape}, the config needs {shape}')
+    return {name: weights[name] for name in shapes}
 
 
 def _check_computes(model, path):
     """Refuse a model that loads but computes NaN (NaN weights, a zero std): it would
     publish NaN on every frame instead of failing here, naming its file."""
-    for name, tensor in model.state_dict().items():
-        if not torch.isfinite(tensor).all():
+    for name, value in model.weights.items():
+        if not np.isfinite(value).all():
             raise ValueError(f'hand predictor {path}: {name} is not finite')
     for name in ('input_std', 'output_std'):
-        if not (getattr(model, name) > 0).all():
+        if not (model.weights[name] > 0).all():
             raise ValueError(f'hand predictor {path}: {name} must be > 0, its smallest '
-                             f'value is {float(getattr(model, name).min())}')
+                             f'value is {float(model.weights[name].min())}')
     standing = np.random.default_rng(0).normal(0.0, 0.3, (1, 5, INPUT_SIZE))
     for what, joints in (('a zero input', np.zeros((1, 5, INPUT_SIZE))),
                          ('a random posture', standing)):
-        with torch.no_grad():
-            out = model(torch.as_tensor(joints, dtype=torch.float32))
-        if not torch.isfinite(out).all():
+        with np.errstate(over='ignore', invalid='ignore'):
+            online = OnlineHandPredictor(model)    # the run time's own arithmetic too
+            out = np.concatenate([model.predict(joints).ravel(),
+                                  *(online.step(frame) for frame in joints[0])])
+        if not np.isfinite(out).all():
             raise ValueError(f'hand predictor {path}: computes non-finite predictions on '
                              f'{what}')
 
@@ -269,27 +337,85 @@ def _check_computes(model, path):
 class OnlineHandPredictor:
     """Frame-by-frame inference with the trained weights, carrying the LSTM state.
 
-    Equal to the batch forward pass (to float32 rounding); `reset` at a new episode.
+    Equal to the batch forward pass and to the torch network to float32 rounding (a
+    few 1e-7 m); `reset` at a new episode. Built for the per-frame cost, which is
+    numpy's per-call overhead and memory traffic far more than the arithmetic, so a
+    step makes few calls, each on a buffer made once:
+
+    * one vector holds the frame's joints, the hand's step, and every layer's state,
+      each state after a 1: [joints, step, 1, h_0, 1, h_1, ...]. Layer i reads its
+      [input, 1, state] as one slice, and its new state, written in place, is the next
+      layer's input;
+    * so one matrix product per layer gives all four gates, bias included; the
+      features (joints relative to their origin) and the input normalisation are
+      linear, and folded into the first layer's weights; the head, its bias and the
+      output normalisation are one product over the whole vector;
+    * one tanh gives all four gates: sigmoid(x) = (1 + tanh(x / 2)) / 2, the halving
+      folded into the weights; the gates are ordered [cell, forget, input, output] and
+      the cell state sits just before them, so one product gives both [forget * cell,
+      input * candidate];
+    * in float32, the precision the weights were trained and stored in: half the
+      memory to stream per product, and tanh several times faster than in float64
+      (24 against 33 us a step, 62 us before all this; float64 differs by 1e-7 m).
     """
 
+    _DTYPE = np.float32
+
     def __init__(self, model):
-        state = {k: v.detach().cpu().double().numpy() for k, v in model.state_dict().items()}
-        cfg = model.config
-        self._layers = [(state[f'lstm.weight_ih_l{i}'], state[f'lstm.weight_hh_l{i}'],
-                         state[f'lstm.bias_ih_l{i}'] + state[f'lstm.bias_hh_l{i}'])
-                        for i in range(cfg.layers)]
-        self._head_w, self._head_b = state['head.weight'], state['head.bias']
-        self._in_mean, self._in_scale = state['input_mean'], 1.0 / state['input_std']
-        self._out_mean, self._out_std = state['output_mean'], state['output_std']
-        self._hidden = cfg.hidden
-        self._config, self._residual = cfg, cfg.residual
+        config, n = model.config, model.config.hidden
+        w = {name: np.asarray(value, dtype=float) for name, value in model.weights.items()}
+        indices, origin = FEATURES[config.features]
+        rows = sorted({*indices, HAND} | ({origin} if origin is not None else set()))
+        self._rows = slice(rows[0], rows[-1] + 1)
+        joints = 3 * (rows[-1] + 1 - rows[0])
+        motion = 3 if config.hand_motion else 0
+        starts = [joints + motion + k * (n + 1) for k in range(config.layers)]  # the 1s
+        self._vector, self._ones = np.zeros(starts[-1] + 1 + n, self._DTYPE), starts
+        self._joints = self._vector[:joints].reshape(-1, 3)
+        self._motion = self._vector[joints:joints + motion] if motion else None
+        self._hand = self._joints[HAND - rows[0]]
+        # The features as a linear map of the joints held: posture (relative to the
+        # origin), then the hand's step taken as it is.
+        features = np.zeros((config.feature_size, joints + motion))
+        for k, joint in enumerate(indices):
+            for axis in range(3):
+                features[3 * k + axis, 3 * (joint - rows[0]) + axis] = 1.0
+                if origin is not None:
+                    features[3 * k + axis, 3 * (origin - rows[0]) + axis] = -1.0
+        if motion:
+            features[-3:, joints:] = np.eye(3)
+        order = np.r_[2 * n:3 * n, n:2 * n, 0:n, 3 * n:4 * n]   # torch's i, f, g, o
+        half = np.r_[np.ones(n), np.full(3 * n, 0.5)]
+        self._layers = []
+        for layer, start in enumerate(starts):
+            w_ih = w[f'lstm.weight_ih_l{layer}']
+            bias = w[f'lstm.bias_ih_l{layer}'] + w[f'lstm.bias_hh_l{layer}']
+            if layer == 0:   # (features - mean) / std, from the joints held
+                w_ih = w_ih / w['input_std']
+                bias = bias - w_ih @ w['input_mean']
+                w_ih = w_ih @ features
+            weight = np.hstack([w_ih, bias[:, None], w[f'lstm.weight_hh_l{layer}']])
+            first = 0 if layer == 0 else starts[layer - 1] + 1
+            cell_and_gates = np.zeros(5 * n, self._DTYPE)
+            self._layers.append((
+                np.ascontiguousarray(weight[order] * half[:, None], self._DTYPE),
+                self._vector[first:start + 1 + n],       # [input, 1, state]
+                self._vector[start + 1:start + 1 + n],   # state
+                cell_and_gates[:n], cell_and_gates[n:], cell_and_gates[n:2 * n],
+                cell_and_gates[2 * n:], cell_and_gates[:2 * n], cell_and_gates[2 * n:4 * n],
+                cell_and_gates[4 * n:], np.empty(2 * n, self._DTYPE)))
+        head = np.zeros((3, len(self._vector)))
+        head[:, starts[-1] + 1:] = w['head.weight'] * w['output_std'][:, None]
+        head[:, starts[-1]] = w['head.bias'] * w['output_std'] + w['output_mean']
+        self._head, self._residual = head.astype(self._DTYPE), config.residual
         self.reset()
 
     def reset(self):
-        self._h = [np.zeros(self._hidden) for _ in self._layers]
-        self._c = [np.zeros(self._hidden) for _ in self._layers]
+        self._vector[:] = 0.0
+        self._vector[self._ones] = 1.0
+        for layer in self._layers:
+            layer[3][:] = 0.0
         self.steps = 0
-        self._previous = None
 
     def step(self, joints, elapsed_frames=1.0):
         """One frame of 15 body-frame joints (15, 3) or (45,) -> predicted final hand (3,).
@@ -297,16 +423,22 @@ class OnlineHandPredictor:
         `elapsed_frames`: training frame periods since the frame before (more than one
         after a lost frame); the hand's step is taken per frame period."""
         joints = np.asarray(joints, dtype=float).reshape(-1, 3)
-        x = (frame_features(joints, self._previous, self._config, elapsed_frames)
-             - self._in_mean) * self._in_scale
-        self._previous = joints
-        n = self._hidden
-        for i, (w_ih, w_hh, bias) in enumerate(self._layers):
-            gates = w_ih @ x + w_hh @ self._h[i] + bias
-            sig = 1.0 / (1.0 + np.exp(-gates[:2 * n]))
-            out = 1.0 / (1.0 + np.exp(-gates[3 * n:]))
-            self._c[i] = sig[n:] * self._c[i] + sig[:n] * np.tanh(gates[2 * n:3 * n])
-            self._h[i] = x = out * np.tanh(self._c[i])
+        if self._motion is not None and self.steps:   # the first step of an episode is 0
+            np.subtract(joints[HAND], self._hand, out=self._motion)
+            elapsed = max(float(elapsed_frames), 1e-3)
+            if elapsed != 1.0:
+                self._motion /= elapsed
+        self._joints[:] = joints[self._rows]
+        for (weight, inputs, state, cell, gates, candidate, sigmoids, cell_and_candidate,
+             forget_and_input, output, products) in self._layers:
+            np.dot(weight, inputs, out=gates)
+            np.tanh(gates, out=gates)
+            sigmoids *= 0.5
+            sigmoids += 0.5
+            np.multiply(forget_and_input, cell_and_candidate, out=products)
+            np.add(products[:len(cell)], products[len(cell):], out=cell)
+            np.tanh(cell, out=state)
+            state *= output
         self.steps += 1
-        out = (self._head_w @ x + self._head_b) * self._out_std + self._out_mean
-        return out + joints[HAND] if self._residual else out
+        out = np.dot(self._head, self._vector)
+        return out + joints[HAND] if self._residual else out.astype(float)

@@ -16,16 +16,39 @@ import numpy as np
 
 from handshake_ros.learning.arm_demos import arm_demos
 from handshake_ros.learning.hand_baselines import constant_velocity, last_observed
-from handshake_ros.learning.partner_sequences import partner_sequences
-from handshake_ros.learning.predictor_training import final_hand_errors, predict_sequences
+from handshake_ros.learning.hand_predictor import INPUT_SIZE
+from handshake_ros.learning.partner_sequences import observed_step, partner_sequences
 
 #: Half-width of the band, in standard deviations.
 BAND_SIGMAS = 2.0
+OBSERVED_FRACTIONS = {'25': 0.25, '50': 0.5, '75': 0.75, '100': 1.0}
 
 
 def expected_length(sequences):
     """The median sequence length (frames): the constant-velocity baseline's horizon."""
     return statistics.median(len(s.joints) for s in sequences)
+
+
+def predict_sequences(model, sequences):
+    """Per-frame predictions (T_i, 3) of the model's batch forward pass (numpy) for each
+    sequence, all in one zero-padded batch: padding only follows a sequence's frames,
+    so it never changes their predictions."""
+    longest = max(len(s.joints) for s in sequences)
+    batch = np.zeros((len(sequences), longest, INPUT_SIZE))
+    for i, s in enumerate(sequences):
+        batch[i, :len(s.joints)] = s.joints.reshape(len(s.joints), -1)
+    out = model.predict(batch)
+    return [out[i, :len(s.joints)] for i, s in enumerate(sequences)]
+
+
+def final_hand_errors(predictions, sequences):
+    """Mean distance (m) to the final hand after observing 25/50/75/100 % of each sequence."""
+    errors = {}
+    for key, fraction in OBSERVED_FRACTIONS.items():
+        distances = [np.linalg.norm(p[observed_step(len(s.joints), fraction)] - s.label)
+                     for p, s in zip(predictions, sequences)]
+        errors[key] = round(float(np.mean(distances)), 4)
+    return errors
 
 
 def predictor_errors(model, sequences, expected_frames):

@@ -1,20 +1,17 @@
-"""Training and evaluation of the hand predictor (paper Sec. IV-A): masked MSE with each
-sequence's own final hand as label, Adam, batch 32, 200 epochs, seeded."""
+"""Training of the hand predictor (paper Sec. IV-A): masked MSE with each sequence's own
+final hand as label, Adam, batch 32, 200 epochs, seeded. The only run of torch besides
+the benchmarks' reference: the result is a torch-free PredictorModel. torch is imported
+when training runs, so the settings (`handshake train --help`) come without it."""
 import copy
 from dataclasses import dataclass
 import math
 import time
 
 import numpy as np
-import torch
-from tqdm import tqdm
 
 from handshake_ros.core.kinect_joints import UPPER
-from handshake_ros.learning.hand_predictor import (HandPredictor, masked_mse, pad_sequences,
-                                                   PredictorConfig)
-from handshake_ros.learning.partner_sequences import observed_step
-
-OBSERVED_FRACTIONS = {'25': 0.25, '50': 0.5, '75': 0.75, '100': 1.0}
+from handshake_ros.core.progress import progress_bar
+from handshake_ros.learning.hand_predictor import PredictorConfig, PredictorModel
 
 
 @dataclass(frozen=True)
@@ -59,7 +56,7 @@ class TrainingSettings:
 
 @dataclass
 class TrainingResult:
-    model: HandPredictor   # weights of the epoch with the lowest validation loss
+    model: PredictorModel   # weights of the epoch with the lowest validation loss
     train_loss: list       # per epoch, m^2
     validation_loss: list
     test_loss: list
@@ -68,6 +65,10 @@ class TrainingResult:
 
 
 def _tensors(sequences):
+    import torch
+
+    from handshake_ros.learning.predictor_network import pad_sequences
+
     inputs, mask = pad_sequences([s.joints.reshape(len(s.joints), -1) for s in sequences])
     labels = torch.from_numpy(np.array([s.label for s in sequences], dtype=np.float32))
     return inputs, mask, labels
@@ -80,6 +81,8 @@ _DISTAL = [UPPER[n] for n in ('ElbowRight', 'WristRight', 'HandRight')]
 def turned_arms(inputs, labels, amount):
     """Batch (B, T, 45) and labels (B, 3) with each right arm turned about its shoulder
     (at the first frame) by a random yaw (about z) and pitch (about y) within +-amount."""
+    import torch
+
     count = len(inputs)
     yaw, pitch = (amount * (2 * torch.rand(2, count) - 1)).unbind(0)
     cy, sy, cp, sp = torch.cos(yaw), torch.sin(yaw), torch.cos(pitch), torch.sin(pitch)
@@ -96,6 +99,10 @@ def turned_arms(inputs, labels, amount):
 
 
 def _loss(model, inputs, mask, labels):
+    import torch
+
+    from handshake_ros.learning.predictor_network import masked_mse
+
     with torch.no_grad():
         return float(masked_mse(model(inputs), labels, mask))
 
@@ -107,6 +114,10 @@ def train_predictor(train, validation, test, settings=TrainingSettings(), quiet=
     weights of the best validation epoch are kept (early stopping without stopping:
     all epochs run, so the curves show the whole story). `test` is only reported.
     """
+    import torch
+
+    from handshake_ros.learning.predictor_network import HandPredictor, masked_mse
+
     if not train or not validation:
         raise ValueError('need training and validation sequences')
     torch.manual_seed(settings.seed)
@@ -126,7 +137,8 @@ def train_predictor(train, validation, test, settings=TrainingSettings(), quiet=
     train_curve, validation_curve, test_curve = [], [], []
     best_state, best_epoch = None, 0
     start = time.perf_counter()
-    bar = tqdm(range(settings.epochs), desc='hand predictor', unit='epoch', disable=quiet)
+    bar = progress_bar(range(settings.epochs), desc='hand predictor', unit='epoch',
+                       quiet=quiet)
     for _ in bar:
         model.train()
         order = torch.from_numpy(rng.permutation(len(train)))
@@ -157,24 +169,6 @@ def train_predictor(train, validation, test, settings=TrainingSettings(), quiet=
     if best_state is None:
         raise ValueError('training diverged: the validation loss was never finite')
     model.load_state_dict(best_state)
-    return TrainingResult(model=model.eval(), train_loss=train_curve,
+    return TrainingResult(model=model.to_model(), train_loss=train_curve,
                           validation_loss=validation_curve, test_loss=test_curve,
                           best_epoch=best_epoch, seconds=time.perf_counter() - start)
-
-
-def predict_sequences(model, sequences):
-    """Per-frame predictions (T_i, 3) of the batch forward pass for each sequence."""
-    inputs, _, _ = _tensors(sequences)
-    with torch.no_grad():
-        out = model.eval()(inputs).numpy().astype(float)
-    return [out[i, :len(s.joints)] for i, s in enumerate(sequences)]
-
-
-def final_hand_errors(predictions, sequences):
-    """Mean distance (m) to the final hand after observing 25/50/75/100 % of each sequence."""
-    errors = {}
-    for key, fraction in OBSERVED_FRACTIONS.items():
-        distances = [np.linalg.norm(p[observed_step(len(s.joints), fraction)] - s.label)
-                     for p, s in zip(predictions, sequences)]
-        errors[key] = round(float(np.mean(distances)), 4)
-    return errors

@@ -1,6 +1,6 @@
 """Every node of the graph by name: the console scripts, launch files and the in-process
-runtime find node classes here. Imported lazily so a node's heavy imports (torch,
-pybullet) load only where it runs."""
+runtime find node classes here. Imported lazily so a node's heavy imports (pybullet,
+Pinocchio) load only where it runs."""
 from importlib import import_module
 
 NODE_CLASSES = {

@@ -28,6 +28,24 @@ def test_messages_pass_through_cdr_and_arrive_in_order():
     assert graph.published[topics.PREDICTION.name] == 2
 
 
+def test_a_topic_nobody_hears_is_counted_but_not_encoded(monkeypatch):
+    from handshake_ros.runtimes import inprocess
+    encoded = []
+    monkeypatch.setattr(inprocess, 'to_cdr', lambda value, ros_type: encoded.append(ros_type)
+                        or to_cdr(value, ros_type))
+    graph = InProcessGraph()
+    port = inprocess.InProcessPort(graph, 'test', {})
+    skeleton = Skeleton(0.0, 'base_link', np.zeros((15, 3)))
+    graph.publish(topics.SKELETON_MARKERS, skeleton, 'test')
+    assert encoded == [] and graph.published[topics.SKELETON_MARKERS.name] == 1
+    assert port.subscriber_count(topics.SKELETON_MARKERS.name) == 0
+    recorded = []
+    graph.add_tap(lambda topic, stamp, value: recorded.append(topic.name))  # a recorder
+    assert port.subscriber_count(topics.SKELETON_MARKERS.name) == 1
+    graph.publish(topics.SKELETON_MARKERS, skeleton, 'test')
+    assert encoded == [topics.MARKER_ARRAY] and recorded == [topics.SKELETON_MARKERS.name]
+
+
 def test_timers_fire_on_the_simulated_clock():
     graph = InProcessGraph()
     fired = []

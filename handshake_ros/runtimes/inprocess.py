@@ -72,7 +72,10 @@ class InProcessPort:
         return self._graph.now
 
     def subscriber_count(self, topic_name):
-        return len(self._graph._subscriptions.get(topic_name, ()))
+        """Subscriptions of the topic, and a recorder (a tap hears every topic, as
+        `ros2 bag record` subscribes to them)."""
+        graph = self._graph
+        return len(graph._subscriptions.get(topic_name, ())) + len(graph._taps)
 
     def log(self, level, message):
         self._graph.log(self.name, level, message)
@@ -160,10 +163,13 @@ class InProcessGraph:
             raise TypeError(f'node {node} published {type(value).__name__} on {topic.name}, '
                             f'which carries {topic.domain_type.__name__}')
         self.published[topic.name] += 1
+        subscriptions = self._subscriptions.get(topic.name)
+        if not subscriptions and not self._taps:
+            return      # nobody hears it (as DDS sends to matched readers only): no encoding
         data = to_cdr(value, topic.ros_type) if self.wire else None
         for tap in self._taps:
             tap(topic, self.now, value)
-        for subscription in self._subscriptions[topic.name]:
+        for subscription in subscriptions or ():
             self._push(self.now, ('message', subscription, data, value))
 
     def publish_raw(self, topic, data):

@@ -161,7 +161,10 @@ class RosPort:
         backend = self._backend
 
         def publish(value):
-            publisher.publish(encode(value, topic.ros_type, backend))
+            # DDS sends only to matched readers: with none, the message would go nowhere,
+            # so it is not built (the skeleton markers cost more than the skeleton).
+            if publisher.get_subscription_count():
+                publisher.publish(encode(value, topic.ros_type, backend))
         return publish
 
     def subscribe(self, topic, callback):

@@ -39,6 +39,10 @@ def test_a_topic_nobody_hears_is_counted_but_not_encoded(monkeypatch):
     graph.publish(topics.SKELETON_MARKERS, skeleton, 'test')
     assert encoded == [] and graph.published[topics.SKELETON_MARKERS.name] == 1
     assert port.subscriber_count(topics.SKELETON_MARKERS.name) == 0
+    probed = []
+    graph.add_tap(lambda topic, stamp, value: probed.append(topic.name), [topics.SKELETON.name])
+    graph.publish(topics.SKELETON_MARKERS, skeleton, 'test')
+    assert encoded == [] and probed == []
     recorded = []
     graph.add_tap(lambda topic, stamp, value: recorded.append(topic.name))  # a recorder
     assert port.subscriber_count(topics.SKELETON_MARKERS.name) == 1

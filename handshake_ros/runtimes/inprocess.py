@@ -75,7 +75,7 @@ class InProcessPort:
         """Subscriptions of the topic, and a recorder (a tap hears every topic, as
         `ros2 bag record` subscribes to them)."""
         graph = self._graph
-        return len(graph._subscriptions.get(topic_name, ())) + len(graph._taps)
+        return len(graph._subscriptions.get(topic_name, ())) + len(graph._taps_of(topic_name))
 
     def log(self, level, message):
         self._graph.log(self.name, level, message)
@@ -108,7 +108,7 @@ class InProcessGraph:
         self._subscriptions = defaultdict(list)
         self._queue = []
         self._sequence = itertools.count()
-        self._taps = []
+        self._taps = []           # (callback, topic names or None for all)
         self.timings = [] if timings else None
         #: Static transforms (what a TF tree would hold): (target, source) -> (R, t).
         self.transforms = {}
@@ -148,9 +148,15 @@ class InProcessGraph:
         self.transforms[(target_frame, source_frame)] = (
             np.asarray(rotation, dtype=float), np.asarray(translation, dtype=float))
 
-    def add_tap(self, callback):
-        """callback(topic, stamp_time, value) for every publication (e.g. a bag recorder)."""
-        self._taps.append(callback)
+    def add_tap(self, callback, topic_names=None):
+        """callback(topic, stamp_time, value) for every publication (e.g. a bag recorder),
+        or for those on `topic_names` only (a probe that should not count as a listener
+        of the others)."""
+        self._taps.append((callback, None if topic_names is None else frozenset(topic_names)))
+
+    def _taps_of(self, topic_name):
+        return [callback for callback, names in self._taps
+                if names is None or topic_name in names]
 
     def add_timer(self, node, period_s, callback):
         if not period_s > 0:
@@ -164,10 +170,11 @@ class InProcessGraph:
                             f'which carries {topic.domain_type.__name__}')
         self.published[topic.name] += 1
         subscriptions = self._subscriptions.get(topic.name)
-        if not subscriptions and not self._taps:
+        taps = self._taps_of(topic.name) if self._taps else ()
+        if not subscriptions and not taps:
             return      # nobody hears it (as DDS sends to matched readers only): no encoding
         data = to_cdr(value, topic.ros_type) if self.wire else None
-        for tap in self._taps:
+        for tap in taps:
             tap(topic, self.now, value)
         for subscription in subscriptions or ():
             self._push(self.now, ('message', subscription, data, value))

@@ -241,6 +241,11 @@ def _key(stamp):
     return int(round(stamp * 1e6))
 
 
+#: What ReachProbe hears (not the display topics: they are then not encoded at all).
+PROBED_TOPICS = ('/joint_states', '/handshake/skeleton', '/handshake/prediction',
+                 '/handshake/target', '/handshake/arm_command')
+
+
 class ReachProbe:
     """Taps a graph: per skeleton frame the partner (skeleton, tracked hand) and the robot
     (measured joints and their FK, the hand at that time), all in the robot base frame,
@@ -252,7 +257,7 @@ class ReachProbe:
         self.stamps, self.skeletons, self.robot_joints = [], [], []
         self.predicted, self.target, self.command = {}, {}, {}
         self._state = None
-        graph.add_tap(self._on_publish)
+        graph.add_tap(self._on_publish, PROBED_TOPICS)
 
     def _on_publish(self, topic, time, value):
         if topic.name == '/joint_states':

@@ -36,13 +36,14 @@
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>pinocchio</exec_depend>
-  <exec_depend>python3-torch</exec_depend>
   <exec_depend>python3-pybullet-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- example-robot-data (Romeo's URDF) has no rosdep key: pip install example-robot-data,
-       see README "On a ROS 2 machine". python3-torch is Ubuntu's build; the README's pip
-       line installs the CPU wheel the models were trained with. -->
+       see README "On a ROS 2 machine". The nodes run the LSTM in numpy: torch is for
+       training and the tests only (python3-torch is Ubuntu's build; the README's pip line
+       installs the CPU wheel the models were trained with). -->
 
+  <test_depend>python3-torch</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>ament_flake8</test_depend>

@@ -48,7 +48,6 @@ setup(
     install_requires=[
         'numpy>=1.26,<3',
         'scipy>=1.14',
-        'torch>=2.2',
         'pin>=2.7',
         'example-robot-data>=4.1',
         'pybullet>=3.2.6',
@@ -61,7 +60,11 @@ setup(
         # ROS 2 Jazzy's rclpy and messages from PyPI, for the real-ROS tests and for
         # running the nodes without a ROS installation.
         'ros': requirements('requirements-ros.txt'),
+        # Training (`handshake train`) and the benchmarks' torch reference; the nodes,
+        # demo, replay and evaluate run the LSTM in numpy.
+        'train': ['torch>=2.2'],
         'test': [
+            'torch>=2.2',
             'pytest>=8',
             'hypothesis>=6.100',
             'flake8>=7',

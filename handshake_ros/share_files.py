@@ -3,7 +3,7 @@ data_files of a plain pip install (<prefix>/share/handshake_ros) or the colcon/a
 from pathlib import Path
 import sys
 
-PREDICTOR_FILE = 'hand_predictor.pt'
+PREDICTOR_FILE = 'hand_predictor.npz'
 PROMP_FILE = 'reach_promp.npz'
 _SOURCE_ROOT = Path(__file__).resolve().parents[1]
 _PREFIX_ROOT = Path(sys.prefix) / 'share' / 'handshake_ros'

@@ -5,12 +5,14 @@ import sys
 
 import pytest
 
-from handshake_ros.cli import dataset_command, train_command
+from handshake_ros.cli import train_command
 from handshake_ros.cli.main import main
 from handshake_ros.core.atomic_files import is_temporary, staged_files
 from handshake_ros.core.promp import ProMP
+from handshake_ros.dataset import episode_store
 from handshake_ros.dataset.build import find_skeleton_files
 from handshake_ros.dataset.episode_store import load_episodes
+from handshake_ros.learning import training_plots
 from handshake_ros.learning.hand_predictor import load_predictor
 from handshake_ros.synth.corpus import SynthSettings, write_corpus
 
@@ -40,7 +42,7 @@ def test_dataset_failing_while_writing_keeps_the_earlier_outputs(tmp_path, monke
     def half_written(path, *args, **kwargs):
         Path(path).write_bytes(b'PK\x03\x04 half')
         raise OSError(28, 'No space left on device')
-    monkeypatch.setattr(dataset_command, 'save_episodes', half_written)
+    monkeypatch.setattr(episode_store, 'save_episodes', half_written)   # dataset's writer
     args = ['dataset', '--ntu-dir', str(corpus), '--out', str(out), '--report', str(report),
             '--quiet']
     assert main(args) == 2
@@ -64,7 +66,7 @@ def test_train_overwrite_replaces_files_only_once_training_has_finished(tmp_path
 
     def failing_plot(*args, **kwargs):
         raise OSError(28, 'No space left on device')
-    monkeypatch.setattr(train_command, 'plot_promp', failing_plot)
+    monkeypatch.setattr(training_plots, 'plot_promp', failing_plot)   # train's last plot
     assert main(args) == 2
     assert _snapshot(out) == before
     monkeypatch.undo()
@@ -73,7 +75,7 @@ def test_train_overwrite_replaces_files_only_once_training_has_finished(tmp_path
     assert sorted(after) == sorted(before)
     assert after['MODEL_CARD.md'] == before['MODEL_CARD.md']
     assert all(after[name] != before[name] for name in train_command.OUTPUT_FILES)
-    load_predictor(out / 'hand_predictor.pt')
+    load_predictor(out / 'hand_predictor.npz')
     ProMP.load(out / 'reach_promp.npz')
 
 

@@ -76,7 +76,7 @@ def test_bench_refuses_bad_options(tmp_path, capsys):
     assert '--training' in capsys.readouterr().err
     assert main(['bench', '--replay-frames', '5']) == 2
     assert main(['bench', '--models', str(tmp_path)]) == 2
-    assert 'hand_predictor.pt' in capsys.readouterr().err
+    assert 'hand_predictor.npz' in capsys.readouterr().err
 
 
 def test_frame_stream_restarts_interactions_with_rising_stamps():

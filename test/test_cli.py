@@ -136,7 +136,7 @@ def test_train_on_a_tiny_corpus_writes_models_report_and_plots(tmp_path, capsys)
     assert set(report['promp']['reconstruction_rmse_rad']) == {
         'shoulder_pitch', 'shoulder_roll', 'elbow_yaw', 'elbow_roll'}
     assert set(report['data']['train_performers']).isdisjoint(report['data']['test_performers'])
-    for name in ('hand_predictor.pt', 'hand_predictor.json', 'reach_promp.npz', 'loss.png',
+    for name in ('hand_predictor.npz', 'hand_predictor.json', 'reach_promp.npz', 'loss.png',
                  'promp.png'):
         assert (out / name).stat().st_size > 0
     assert 'hand predictor: 2 epochs' in capsys.readouterr().out
@@ -167,7 +167,7 @@ def test_train_and_bench_refuse_bad_input(tmp_path, capsys, small_corpus):
     with pytest.raises(SystemExit):
         main(['train', '--data', str(two), '--out', str(tmp_path / 'm'), '--basis', 'k99'])
     assert main(['bench', '--models', str(tmp_path), '--frames', '100']) == 2
-    assert 'hand_predictor.pt' in capsys.readouterr().err
+    assert 'hand_predictor.npz' in capsys.readouterr().err
 
 
 def test_dataset_without_a_usable_episode_fails_and_writes_no_episode_file(tmp_path, capsys,

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SHARE_FILES = ('package.xml', 'config/handshake.yaml', 'config/robots/pepper.yaml',
                'config/robots/elenoide.yaml', 'launch_scripts/handshake.launch.py',
                'launch_scripts/fake_robot.launch.py', 'urdf/pepper.urdf',
-               'models/hand_predictor.pt', 'models/hand_predictor.json', 'models/reach_promp.npz')
+               'models/hand_predictor.npz', 'models/hand_predictor.json', 'models/reach_promp.npz')
 #: What the build needs from the source folder (no tests, results or data).
 SOURCES = ('setup.py', 'setup.cfg', 'package.xml', 'README.md', 'requirements-ros.txt',
            'resource', 'handshake_ros', 'launch_scripts', 'config', 'urdf', 'models')

@@ -90,8 +90,8 @@ def test_predictor_publishes_prediction_and_target_for_each_valid_frame(graph):
 def test_a_step_that_gives_nan_sends_the_tracked_hand_and_never_nan(graph, monkeypatch):
     # A NaN prediction used to reach the wire, whose error escaped the callback and
     # stopped the graph (on ROS it would kill the node).
+    node = graph.add_node('hand_predictor')     # loads and checks the model first
     monkeypatch.setattr(OnlineHandPredictor, 'step', lambda *_, **__: np.full(3, np.nan))
-    node = graph.add_node('hand_predictor')
     got = {'prediction': [], 'target': []}
     graph.subscribe('probe', topics.PREDICTION, got['prediction'].append)
     graph.subscribe('probe', topics.TARGET, got['target'].append)

@@ -65,7 +65,7 @@ def add_parser(sub):
                         help='episode file for --training (e.g. data/train_episodes.npz, '
                              "the shipped models' corpus)")
     parser.add_argument('--models', metavar='DIR', default=None,
-                        help='folder with hand_predictor.pt and reach_promp.npz (default: '
+                        help='folder with hand_predictor.npz and reach_promp.npz (default: '
                              'the shipped models)')
     parser.add_argument('--json', metavar='FILE', help='also write the numbers as JSON')
     parser.set_defaults(run=run)

@@ -7,11 +7,11 @@ import argparse
 import sys
 
 from handshake_ros.cli import (bench_command, compare_command, dataset_command,
-                               demo_command, evaluate_command, replay_command,
-                               results_command, synth_command, train_command)
+                               demo_command, evaluate_command, profile_command,
+                               replay_command, results_command, synth_command, train_command)
 
 COMMANDS = (demo_command, synth_command, dataset_command, train_command, evaluate_command,
-            replay_command, bench_command, results_command, compare_command)
+            replay_command, bench_command, results_command, compare_command, profile_command)
 
 
 def build_parser():
@@ -30,6 +30,12 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         return args.run(args) or 0
+    except ModuleNotFoundError as error:
+        if error.name != 'torch':
+            raise
+        print(f'handshake {args.command}: error: this command needs torch: pip install '
+              f"torch==2.13.0 (a CPU build), or the package's [train] extra", file=sys.stderr)
+        return 2
     except (ValueError, OSError) as error:
         print(f'handshake {args.command}: error: {error}', file=sys.stderr)
         return 2

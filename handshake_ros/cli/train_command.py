@@ -1,4 +1,7 @@
-"""`handshake train`: the hand predictor and the reaching ProMP from an episode file."""
+"""`handshake train`: the hand predictor and the reaching ProMP from an episode file.
+
+The data, the training (torch) and the plots are imported when the command runs
+(cli/main.py)."""
 import argparse
 from dataclasses import asdict
 import json
@@ -6,16 +9,9 @@ from pathlib import Path
 
 from handshake_ros.core.atomic_files import staged_files
 from handshake_ros.core.promp import BASIS_PRESETS
-from handshake_ros.dataset.episode_store import load_episodes
-from handshake_ros.dataset.subject_split import split_by_performer
-from handshake_ros.learning.arm_demos import ANGLE_NAMES, arm_demos, PEOPLE
-from handshake_ros.learning.basis_selection import compare_bases
-from handshake_ros.learning.hand_predictor import FEATURES, save_predictor
-from handshake_ros.learning.held_out_checks import (band_share, expected_length,
-                                                    held_out_checks, predictor_errors)
-from handshake_ros.learning.partner_sequences import partner_sequences
-from handshake_ros.learning.predictor_training import train_predictor, TrainingSettings
-from handshake_ros.learning.training_plots import plot_losses, plot_promp
+from handshake_ros.learning.arm_demos import ANGLE_NAMES, PEOPLE
+from handshake_ros.learning.hand_predictor import FEATURES
+from handshake_ros.learning.predictor_training import TrainingSettings
 from handshake_ros.share_files import PREDICTOR_FILE, PROMP_FILE
 
 REPORT_FILE = 'training_report.json'
@@ -113,6 +109,16 @@ def _performers(episodes, indices):
 
 
 def run(args):
+    from handshake_ros.dataset.episode_store import load_episodes
+    from handshake_ros.dataset.subject_split import split_by_performer
+    from handshake_ros.learning.arm_demos import arm_demos
+    from handshake_ros.learning.basis_selection import compare_bases
+    from handshake_ros.learning.hand_predictor import save_predictor
+    from handshake_ros.learning.held_out_checks import (band_share, expected_length,
+                                                        held_out_checks, predictor_errors)
+    from handshake_ros.learning.partner_sequences import partner_sequences
+    from handshake_ros.learning.predictor_training import train_predictor
+    from handshake_ros.learning.training_plots import plot_losses, plot_promp
     settings = TrainingSettings(epochs=args.epochs, batch_size=args.batch_size,
                                 learning_rate=args.learning_rate, seed=args.seed,
                                 input_noise=args.input_noise, features=args.features,

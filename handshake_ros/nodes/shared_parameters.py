@@ -6,7 +6,7 @@ from handshake_ros.runtimes.port import ParameterSpec
 
 ROBOT = ParameterSpec('robot', 'pepper', 'Robot profile: a name in config/robots (pepper, '
                       'elenoide, romeo, ...) or a path to a profile YAML.')
-MODEL_DIR = ParameterSpec('model_dir', '', 'Folder with hand_predictor.pt and '
+MODEL_DIR = ParameterSpec('model_dir', '', 'Folder with hand_predictor.npz and '
                           'reach_promp.npz; empty takes the shipped models.')
 ALPHA = ParameterSpec('alpha_s', DEFAULT_ALPHA_S, 'Target blending: time after the onset '
                       'at which the tracked hand takes over from the prediction.',

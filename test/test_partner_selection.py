@@ -156,3 +156,27 @@ def test_proximity_ids_forget_people_gone_for_long():
     ids.assign(0.0, frame(a))
     assert ids.assign(0.9, frame(a)) == (0,)
     assert ids.assign(2.0, frame(a)) == (1,)
+
+
+def test_distance_and_facing_equals_the_vector_formulas():
+    """The written-out cross product against np.cross, NaN and inf bodies included."""
+    from handshake_ros.core.partner_selection import distance_and_facing
+    from handshake_ros.core.kinect_joints import UPPER
+    rng = np.random.default_rng(3)
+    bodies = rng.normal(size=(200, 15, 3))
+    bodies[5, UPPER['ShoulderLeft']] = np.nan
+    bodies[6, UPPER['SpineBase'], 0] = np.inf
+    bodies[7, UPPER['ShoulderLeft']] = bodies[7, UPPER['ShoulderRight']]   # degenerate
+    base = bodies[:, UPPER['SpineBase']]
+    forward = np.cross(bodies[:, UPPER['ShoulderLeft']] - bodies[:, UPPER['ShoulderRight']],
+                       bodies[:, UPPER['SpineShoulder']] - base)[:, :2]
+    with np.errstate(invalid='ignore'):
+        to_robot = -base[:, :2]
+        cosine = np.einsum('ij,ij->i', forward, to_robot) / (
+            np.linalg.norm(forward, axis=1) * np.linalg.norm(to_robot, axis=1))
+        expected = np.arccos(np.clip(cosine, -1, 1))
+    distance, angle = distance_and_facing(bodies)
+    good = np.isfinite(expected)
+    np.testing.assert_allclose(angle[good], expected[good], atol=1e-6)
+    assert (angle[[5, 6, 7]] == np.pi).all() and distance[6] == np.inf
+    np.testing.assert_allclose(distance[good], np.linalg.norm(base[good, :2], axis=1))

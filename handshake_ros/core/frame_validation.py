@@ -79,8 +79,12 @@ def check_jump(joints, stamp, last_joints, last_stamp, max_speed=DEFAULT_MAX_JOI
     """
     if last_joints is None or last_stamp is None:
         return None
-    if float(stamp) <= float(last_stamp):
+    dt = float(stamp) - float(last_stamp)
+    if dt <= 0:
         return OUT_OF_ORDER
-    if np.max(joint_speeds(joints, stamp, last_joints, last_stamp)) > max_speed:
+    # Squared distances against the squared reach: no square roots on every frame.
+    step = np.asarray(joints, float) - np.asarray(last_joints, float)
+    reach = max_speed * dt
+    if np.max(np.einsum('...i,...i->...', step, step)) > reach * reach:    # NaN: False
         return JUMP
     return None

@@ -31,6 +31,8 @@ NO_PARTNER = 'no_partner'            # nobody near enough and facing the robot
 PARTNER_LOST = 'partner_lost'        # the partner is not in this frame (within timeout)
 PARTNER_INVALID = 'partner_invalid'  # the partner is here but its joints are unusable
 REASONS = (NO_BODIES, NO_VALID_BODIES, NO_PARTNER, PARTNER_LOST, PARTNER_INVALID)
+_SPINE_BASE, _SPINE_SHOULDER = UPPER['SpineBase'], UPPER['SpineShoulder']
+_SHOULDER_LEFT, _SHOULDER_RIGHT = UPPER['ShoulderLeft'], UPPER['ShoulderRight']
 
 
 @dataclass(frozen=True)
@@ -67,17 +69,19 @@ def distance_and_facing(upper_body):
     joints = np.asarray(upper_body, dtype=float)
     if joints.ndim == 2:
         joints = joints[None]
-    base = joints[:, UPPER['SpineBase']]
-    distance = np.linalg.norm(base[:, :2], axis=1)
-    lateral = joints[:, UPPER['ShoulderLeft']] - joints[:, UPPER['ShoulderRight']]
-    spine = joints[:, UPPER['SpineShoulder']] - base
-    forward = np.cross(lateral, spine)[:, :2]
-    to_robot = -base[:, :2]
-    # atan2 of the 2D cross and dot products: accurate near 0 where arccos is not.
+    base = joints[:, _SPINE_BASE]
+    bx, by = base[:, 0], base[:, 1]
+    distance = np.hypot(bx, by)
+    lateral = joints[:, _SHOULDER_LEFT] - joints[:, _SHOULDER_RIGHT]
+    spine = joints[:, _SPINE_SHOULDER] - base
     with np.errstate(invalid='ignore'):
-        cross = forward[:, 0] * to_robot[:, 1] - forward[:, 1] * to_robot[:, 0]
-        angle = np.abs(np.arctan2(cross, np.einsum('ij,ij->i', forward, to_robot)))
-        norms = np.linalg.norm(forward, axis=1) * distance
+        # The floor-plane part of lateral x spine, against the direction (-bx, -by) to
+        # the robot; atan2 of the 2D cross and dot products is accurate near 0, where
+        # arccos is not. (Written out: np.cross costs more than the rest of the frame.)
+        fx = lateral[:, 1] * spine[:, 2] - lateral[:, 2] * spine[:, 1]
+        fy = lateral[:, 2] * spine[:, 0] - lateral[:, 0] * spine[:, 2]
+        angle = np.abs(np.arctan2(fy * bx - fx * by, -(fx * bx + fy * by)))
+        norms = np.hypot(fx, fy) * distance
     degenerate = ~np.isfinite(angle) | ~(norms >= 1e-9)
     angle = np.where(degenerate, math.pi, angle)
     distance = np.where(np.isfinite(distance), distance, math.inf)
@@ -136,6 +140,16 @@ class PartnerSelector:
         return Selection(self.partner_id, best, switched=True)
 
 
+def _mean_finite_distance(joints, other):
+    """Mean over the last-but-one axis of the joint distances finite in both (NaN where
+    none is), broadcast over the leading axes."""
+    distance = np.linalg.norm(joints - other, axis=-1)
+    finite = np.isfinite(distance)
+    count = finite.sum(axis=-1)
+    with np.errstate(invalid='ignore', divide='ignore'):
+        return np.where(finite, distance, 0.0).sum(axis=-1) / count
+
+
 class ProximityIds:
     """Stable ids for a stream whose messages carry none, by nearest-neighbour matching.
 
@@ -156,9 +170,7 @@ class ProximityIds:
     @staticmethod
     def displacement(joints, other):
         """Mean distance of the joints finite in both (NaN if none are)."""
-        distance = np.linalg.norm(np.asarray(joints, float) - np.asarray(other, float), axis=-1)
-        finite = np.isfinite(distance)
-        return float(distance[finite].mean()) if finite.any() else math.nan
+        return float(_mean_finite_distance(np.asarray(joints, float), np.asarray(other, float)))
 
     def assign(self, stamp, upper_body):
         """Ids (B,) for the bodies (B, 15, 3) of the frame at `stamp` (any fixed frame)."""
@@ -166,12 +178,15 @@ class ProximityIds:
         self._tracks = {i: t for i, t in self._tracks.items()
                         if stamp - t[0] <= self.forget_s}
         pairs = []
-        for track_id, (seen, joints) in self._tracks.items():
-            gate = self.max_speed * max(stamp - seen, 0.0) + self.slack
-            for b, body in enumerate(bodies):
-                d = self.displacement(body, joints)
-                if d <= gate:         # False for NaN
-                    pairs.append((d, track_id, b))
+        if self._tracks and len(bodies):
+            track_ids = list(self._tracks)
+            seen = np.array([self._tracks[i][0] for i in track_ids])
+            earlier = np.stack([self._tracks[i][1] for i in track_ids])
+            mean = _mean_finite_distance(bodies[None], earlier[:, None])      # (T, B)
+            gate = self.max_speed * np.maximum(stamp - seen, 0.0) + self.slack
+            with np.errstate(invalid='ignore'):
+                near = mean <= gate[:, None]        # False for NaN
+            pairs = [(float(mean[t, b]), track_ids[t], int(b)) for t, b in zip(*np.nonzero(near))]
         ids = [None] * len(bodies)
         used = set()
         for _, track_id, b in sorted(pairs):

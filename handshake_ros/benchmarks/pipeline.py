@@ -147,7 +147,7 @@ def skeleton_episodes(paths, profile, model_dir=None):
         graph = simulation_graph(path, profile.name, None,
                                  graph_overrides(path, profile, model_dir))
         try:
-            graph.add_tap(tap)
+            graph.add_tap(tap, ('/handshake/skeleton',))
             replay = graph.nodes['skeleton_replay']
             period = replay.port.parameter('tick_s')
             while not replay.finished:
@@ -437,7 +437,9 @@ def benchmark_graph(path, profile, frames=10000, warmup=WARMUP_FRAMES, model_dir
             commanded.add(now)
 
     graph._run = timed_run   # the runtime's one event handler, on this instance only
-    graph.add_tap(tap)
+    # On these two topics only: a probe of every topic would make the display topics
+    # heard, and so encoded, where in the real graph nobody shows them.
+    graph.add_tap(tap, ('/skeleton/bodies', '/handshake/arm_command'))
     try:
         replay = graph.nodes['skeleton_replay']
         period = replay.port.parameter('tick_s')

@@ -180,3 +180,46 @@ def test_distance_and_facing_equals_the_vector_formulas():
     np.testing.assert_allclose(angle[good], expected[good], atol=1e-6)
     assert (angle[[5, 6, 7]] == np.pi).all() and distance[6] == np.inf
     np.testing.assert_allclose(distance[good], np.linalg.norm(base[good, :2], axis=1))
+
+
+def _reference_ids(stream, max_speed, slack=0.1, forget_s=1.0):
+    """ProximityIds' rule, one pair at a time (greedy from the closest, ties to the older id)."""
+    tracks, next_id, out = {}, 0, []
+    for stamp, bodies in stream:
+        tracks = {i: t for i, t in tracks.items() if stamp - t[0] <= forget_s}
+        pairs = []
+        for track_id, (seen, joints) in tracks.items():
+            for b, body in enumerate(bodies):
+                distance = np.linalg.norm(body - joints, axis=-1)
+                finite = np.isfinite(distance)
+                if finite.any() and distance[finite].mean() <= max_speed * (stamp - seen) + slack:
+                    pairs.append((distance[finite].mean(), track_id, b))
+        ids, used = [None] * len(bodies), set()
+        for _, track_id, b in sorted(pairs):
+            if ids[b] is None and track_id not in used:
+                ids[b], _ = track_id, used.add(track_id)
+        for b, body in enumerate(bodies):
+            if ids[b] is None:
+                ids[b], next_id = next_id, next_id + 1
+            if np.isfinite(body).all(axis=1).any():
+                tracks[ids[b]] = (stamp, body.copy())
+        out.append(tuple(ids))
+    return out
+
+
+def test_proximity_ids_match_the_pairwise_rule_for_any_number_of_people():
+    from handshake_ros.core.partner_selection import ProximityIds
+    rng = np.random.default_rng(11)
+    people = rng.normal(scale=1.0, size=(4, 15, 3))
+    stream = []
+    for k in range(300):
+        present = [p for p in range(4) if rng.random() < 0.7]
+        bodies = people[present] + rng.normal(scale=0.01, size=(len(present), 15, 3))
+        if len(present) and rng.random() < 0.1:
+            bodies[0, rng.integers(15)] = np.nan
+        rng.shuffle(bodies)
+        people += rng.normal(scale=0.02, size=people.shape)
+        stream.append((k / 30.0, bodies))
+    ids = ProximityIds(max_speed=5.0)
+    assert [ids.assign(stamp, bodies) for stamp, bodies in stream] == \
+        _reference_ids(stream, 5.0)

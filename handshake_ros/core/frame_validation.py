@@ -4,6 +4,8 @@ The reasons double as drop-counter keys and log words, so they are fixed strings
 REASONS), never formatted text. A node drops a frame that fails a check and counts the
 reason; nothing here raises on bad data.
 """
+import math
+
 import numpy as np
 
 NAN = 'nan'                          # inf, or a joint with only some coordinates NaN
@@ -47,7 +49,7 @@ def check_stamp(stamp, last_stamp, now, max_age_s):
         stamp = float(stamp)
     except (TypeError, ValueError):
         return BAD_STAMP
-    if not np.isfinite(stamp):
+    if not math.isfinite(stamp):
         return BAD_STAMP
     if last_stamp is not None and stamp <= last_stamp:
         return OUT_OF_ORDER

@@ -143,11 +143,13 @@ class PartnerSelector:
 def _mean_finite_distance(joints, other):
     """Mean over the last-but-one axis of the joint distances finite in both (NaN where
     none is), broadcast over the leading axes."""
-    distance = np.linalg.norm(joints - other, axis=-1)
+    step = joints - other
+    distance = np.sqrt(np.einsum('...i,...i->...', step, step))
     finite = np.isfinite(distance)
-    count = finite.sum(axis=-1)
+    if finite.all():
+        return distance.sum(axis=-1) / distance.shape[-1]
     with np.errstate(invalid='ignore', divide='ignore'):
-        return np.where(finite, distance, 0.0).sum(axis=-1) / count
+        return np.where(finite, distance, 0.0).sum(axis=-1) / finite.sum(axis=-1)
 
 
 class ProximityIds:
@@ -178,14 +180,18 @@ class ProximityIds:
         self._tracks = {i: t for i, t in self._tracks.items()
                         if stamp - t[0] <= self.forget_s}
         pairs = []
-        if self._tracks and len(bodies):
+        if len(self._tracks) * len(bodies) == 1:      # the usual case: one person, seen
+            (track_id, (seen, joints)), = self._tracks.items()
+            d = self.displacement(bodies[0], joints)
+            if d <= self.max_speed * max(stamp - seen, 0.0) + self.slack:    # False for NaN
+                pairs.append((d, track_id, 0))
+        elif self._tracks and len(bodies):           # every track against every body at once
             track_ids = list(self._tracks)
             seen = np.array([self._tracks[i][0] for i in track_ids])
             earlier = np.stack([self._tracks[i][1] for i in track_ids])
             mean = _mean_finite_distance(bodies[None], earlier[:, None])      # (T, B)
             gate = self.max_speed * np.maximum(stamp - seen, 0.0) + self.slack
-            with np.errstate(invalid='ignore'):
-                near = mean <= gate[:, None]        # False for NaN
+            near = mean <= gate[:, None]        # False for NaN
             pairs = [(float(mean[t, b]), track_ids[t], int(b)) for t, b in zip(*np.nonzero(near))]
         ids = [None] * len(bodies)
         used = set()

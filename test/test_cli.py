@@ -151,7 +151,13 @@ def test_bench_writes_its_numbers(tmp_path, capsys):
         numbers = result['stages'][stage]
         assert 0 < numbers['p50_us'] <= numbers['p99_us']
     assert result['speedup_lstm_step_vs_rerun_p50'] > 0
-    assert 'lstm_step_numpy' in capsys.readouterr().out
+    for stage in ('graph_skeleton_ingest', 'graph_skeleton_ingest_no_cdr'):
+        assert result['stages'][stage]['p50_us'] > 0
+    goals = {row['goal']: row for row in result['goals']}
+    assert {row['met'] for row in goals.values()} <= {True, False}
+    assert any('skeleton_ingest' in goal for goal in goals)
+    printed = capsys.readouterr().out
+    assert 'lstm_step_numpy' in printed and 'goals:' in printed
 
 
 def test_train_and_bench_refuse_bad_input(tmp_path, capsys, small_corpus):

@@ -404,18 +404,21 @@ def benchmark_pipeline(model, promp, profile, episodes, frames=10000,
     }
 
 
-def looped_graph(path, profile, model_dir=None):
+def looped_graph(path, profile, model_dir=None, wire=True):
     """The simulation graph on one recording, looped (each play a new interaction)."""
     return simulation_graph(path, profile.name, None,
-                            graph_overrides(path, profile, model_dir, loop=True))
+                            graph_overrides(path, profile, model_dir, loop=True), wire=wire)
 
 
-def benchmark_graph(path, profile, frames=10000, warmup=WARMUP_FRAMES, model_dir=None):
+def benchmark_graph(path, profile, frames=10000, warmup=WARMUP_FRAMES, model_dir=None,
+                    wire=True):
     """Per-frame wall time of the pipeline nodes in the in-process graph (see the module
     docstring): the step (the three nodes' events at the frame's instant, the
     conditioner's /joint_states of that control tick included) and each node's share,
-    over the frames after `warmup` that produced a command."""
-    graph = looped_graph(path, profile, model_dir)
+    over the frames after `warmup` that produced a command. `wire=False`: without the
+    CDR round trip, i.e. the nodes' own work (on ROS, rclpy's C code does the CDR; here
+    rosbags' Python does)."""
+    graph = looped_graph(path, profile, model_dir, wire)
     spent = defaultdict(lambda: [0] * len(PIPELINE_NODES))   # graph time -> ns per node
     column = {name: k for k, name in enumerate(PIPELINE_NODES)}
     framed, commanded, samples = [], set(), []
@@ -459,8 +462,9 @@ def benchmark_graph(path, profile, frames=10000, warmup=WARMUP_FRAMES, model_dir
     finally:
         graph.close()
     per_node = np.array(samples[:frames], dtype=float).reshape(-1, len(PIPELINE_NODES))
-    stages = {'graph_step': percentiles(per_node.sum(axis=1))}
-    stages.update({f'graph_{n}': percentiles(per_node[:, k])
+    suffix = '' if wire else '_no_cdr'
+    stages = {f'graph_step{suffix}': percentiles(per_node.sum(axis=1))}
+    stages.update({f'graph_{n}{suffix}': percentiles(per_node[:, k])
                    for k, n in enumerate(PIPELINE_NODES)})
     return {'stages': stages,
             'frames': {'camera_frames': published.get('/skeleton/bodies', 0),

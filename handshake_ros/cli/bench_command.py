@@ -21,12 +21,22 @@ ROBOT = 'pepper'
 #: Goals of the issue, printed beside what was measured (nothing is asserted).
 GOAL_TOTAL_P99_US = 1000.0
 GOAL_SPEEDUP = 10.0
+#: (goal text, stage, statistic, bound): a stage's p50 or p99 at most `bound` us.
+STAGE_GOALS = (
+    ('whole step (bare controller) p99 <= 1 ms', 'total_reaching', 'p99_us', 1000.0),
+    ('in-process graph step, CDR included, p99 <= 2 ms', 'graph_step', 'p99_us', 2000.0),
+    ('skeleton_ingest p50 <= 150 us (CDR included)', 'graph_skeleton_ingest', 'p50_us', 150.0),
+    ("skeleton_ingest p50 <= 150 us (the node's own work)", 'graph_skeleton_ingest_no_cdr',
+     'p50_us', 150.0),
+    ('IK solve p99 <= 150 us (Pepper)', 'ik_solve_pepper', 'p99_us', 150.0))
 #: The README quick start's corpus, synthesised for `--training` without --training-data.
 QUICK_START_CORPUS = {'count': 200, 'seed': 1}
 GROUP_TITLES = {
     'pipeline': 'bare controller, per frame (LivePrediction.step + ReachingController.step)',
     'reference': 'reference on the same frames (LSTM re-run over the history, L-BFGS-B IK)',
     'graph': 'in-process graph, per frame (ingest + predictor + conditioner, CDR included)',
+    'graph_no_cdr': "the same without the CDR round trip: the nodes' own work (on ROS the "
+                    "CDR is rclpy's C code, here rosbags' Python)",
     'per_call': 'per call, synthetic inputs (the parts alone)'}
 
 
@@ -204,8 +214,8 @@ def run(args):
     model_dir = folder if args.models else None
     profile = load_profile(ROBOT)
     seconds = {}
-    sections = ['pipeline', 'graph', 'per_call'] + (['memory'] if args.replay_frames else []) \
-        + (['training'] if args.training else [])
+    sections = ['pipeline', 'graph', 'graph_no_cdr', 'per_call'] \
+        + (['memory'] if args.replay_frames else []) + (['training'] if args.training else [])
     bar = progress_bar(total=len(sections), desc='bench', unit='section')
 
     def timed(name, call, *call_args, **kwargs):
@@ -228,11 +238,13 @@ def run(args):
                          args.frames, args.reference_frames)
         graph = timed('graph', benchmark_graph, recordings[0], profile, args.frames,
                       model_dir=model_dir)
+        nodes_only = timed('graph_no_cdr', benchmark_graph, recordings[0], profile,
+                           args.frames, model_dir=model_dir, wire=False)
         micro, ik = timed('per_call', _micro_stages, model, folder, args.frames)
         recording_names = [p.name for p in recordings]
     training = timed('training', training_time, args.training_data) if args.training else None
     bar.close()
-    measured = {**pipeline['stages'], **graph['stages'], **micro}
+    measured = {**pipeline['stages'], **graph['stages'], **nodes_only['stages'], **micro}
     # A stage that never ran on these frames (e.g. the IK on a too short reference run)
     # has no percentiles: listed apart, so every entry of `stages` has numbers.
     stages = {name: v for name, v in measured.items() if v['p50_us'] is not None}
@@ -251,6 +263,7 @@ def run(args):
         'stage_groups': {group: [name for name in members if name in stages]
                          for group, members in (*_stage_groups(STAGES),
                                                 ('graph', graph['stages']),
+                                                ('graph_no_cdr', nodes_only['stages']),
                                                 ('per_call', micro))},
         'total': total,
         'total_source': 'bare controller: LivePrediction.step + ReachingController.step per '
@@ -276,9 +289,28 @@ def run(args):
         'ik_p99_iterations': ik['ik_p99_iterations'],
         'section_seconds': seconds,
     }
+    result['goals'] = goals(result)
     _report(result)
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=1) + '\n')
+
+
+def goals(result):
+    """The issue's goals against this run: [{goal, measured, met}]."""
+    stages, rows = result['stages'], []
+    for text, stage, statistic, bound in STAGE_GOALS:
+        if stage in stages:
+            value = stages[stage][statistic]
+            rows.append({'goal': text, 'measured': f'{value:.1f} us', 'met': value <= bound})
+    rows.append({'goal': f'>= {GOAL_SPEEDUP:.0f}x faster than the reference at p50',
+                 'measured': f'{result["speedup_p50"]}x',
+                 'met': result['speedup_p50'] >= GOAL_SPEEDUP})
+    peer = result.get('promp_peer')
+    if peer and peer.get('conditioning_speedup_p50') is not None:
+        rows.append({'goal': 'ProMP conditioning >= 2x faster than movement_primitives (p50)',
+                     'measured': f'{peer["conditioning_speedup_p50"]}x',
+                     'met': peer['conditioning_speedup_p50'] >= 2.0})
+    return rows
 
 
 def _report(result):
@@ -326,3 +358,8 @@ def _report(result):
     print(f'task-space IK (Pepper, {result["ik_mean_iterations"]} iterations per solve, '
           f'p99 {result["ik_p99_iterations"]:.0f}) vs the earlier L-BFGS-B: '
           f'{result["speedup_ik_vs_lbfgsb_p50"]}x faster at p50')
+    print('goals:')
+    width = max(len(row['goal']) for row in result['goals'])
+    for row in result['goals']:
+        print(f'  {row["goal"]:<{width}}  {row["measured"]:>12}  '
+              f'{"met" if row["met"] else "NOT met"}')

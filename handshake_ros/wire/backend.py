@@ -116,6 +116,8 @@ class RosbagsBackend(_Backend):
     def make(self, ros_type, **fields):
         cls = self.message_class(ros_type)
         defaults = self._field_defaults(ros_type)
+        if fields.keys() == defaults.keys():      # every field given: nothing to fill in
+            return cls(**fields)
         unknown = sorted(set(fields) - set(defaults))
         if unknown:
             raise WireError(f'{ros_type} has no field(s) {", ".join(unknown)}')

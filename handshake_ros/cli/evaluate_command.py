@@ -23,9 +23,10 @@ def add_parser(sub):
                     'DIR/evaluation.json (final error, arrival and onset delay, jerk, limit '
                     'violations per robot and method, over reachable partner hands and '
                     'over all) and plots per robot.')
-    parser.add_argument('--robot', action='append', metavar='NAME',
-                        help='robot profile (repeat for several; default: all shipped: '
-                             f'{", ".join(available_profiles())})')
+    parser.add_argument('--robot', action='append', metavar='NAME[,NAME...]',
+                        help='robot profile, a comma list, or all (repeatable; default: all '
+                             f'shipped: {", ".join(available_profiles())}); one table, and '
+                             "each robot's reachable share in evaluation.json")
     parser.add_argument('--models', metavar='DIR', help='trained models (default: shipped)')
     parser.add_argument('--data', required=True, metavar='FILE.npz',
                         help='episodes from `handshake dataset`')
@@ -90,6 +91,18 @@ def controller_settings(assignments):
     return ControllerSettings(**values)
 
 
+def chosen_robots(values):
+    """Profile names from repeated --robot values, each a name, a comma list or `all`
+    (the shipped profiles), in the order given and each once; none given: all."""
+    names = []
+    for value in values or ['all']:
+        for name in (part.strip() for part in value.split(',')):
+            if not name:
+                raise ValueError(f'--robot {value!r}: an empty name')
+            names.extend(available_profiles() if name == 'all' else [name])
+    return list(dict.fromkeys(names))
+
+
 def run(args):
     import numpy as np
 
@@ -117,7 +130,7 @@ def run(args):
     predictor = load_predictor(models / PREDICTOR_FILE)
     data = load_episodes(args.data)
     train_idx, test_idx = split_by_performer(data.performers, args.test_fraction, args.seed)
-    robots = [load_profile(name) for name in (args.robot or available_profiles())]
+    robots = [load_profile(name) for name in chosen_robots(args.robot)]
     if args.fit_placement:
         training = [data.episodes[i] for i in train_idx]
         for profile in robots:
@@ -180,6 +193,10 @@ def run(args):
                     bar.update()
                 entry[method] = evaluate_method(runs, settings.frame_period)
                 if method == methods[0]:
+                    # Whether a partner's final hand is in reach is the robot's, not the
+                    # method's: the share of partners it can meet.
+                    entry['reachable_share'] = round(float(np.mean([r.reachable
+                                                                    for r in runs])), 4)
                     # A typical reachable partner (the demo's rule), not the first.
                     shown = typical_result([
                         {'reachable': r.reachable, 'run': r,
@@ -192,15 +209,17 @@ def run(args):
                     plot_spatial(out / f'spatial_{profile.name}.png', runs, profile.name)
             result['robots'][profile.name] = entry
     (out / 'evaluation.json').write_text(json.dumps(result, indent=1) + '\n')
-    print(f'{"robot":<10} {"method":<14} {"reach":>5} {"final err m":>12} {"arrival s":>10} '
-          f'{"onset s":>8} {"violations":>10}')
+    print(f'{"robot":<10} {"method":<14} {"reach":>5} {"share":>6} {"final err m":>12} '
+          f'{"arrival s":>10} {"onset s":>8} {"violations":>10}')
     for name, entry in result['robots'].items():
+        reach_share = f'{entry["reachable_share"]:.0%}'
         for method in methods:
             m = entry[method]
             if not m['episodes']:
-                print(f'{name:<10} {method:<14} {0:>5} (no reachable partner hand)')
+                print(f'{name:<10} {method:<14} {0:>5} {reach_share:>6} '
+                      '(no reachable partner hand)')
                 continue
-            print(f'{name:<10} {method:<14} {m["episodes"]:>5} '
+            print(f'{name:<10} {method:<14} {m["episodes"]:>5} {reach_share:>6} '
                   f'{m["final_error_m"]["mean"]:>12.4f} {m["arrival_delay_s"]["mean"]:>10.3f} '
                   f'{m["onset_delay_s"]["mean"]:>8.3f} {m["limit_violations"]:>10d}')
     e, share = checks['hand_predictor_error_m'], checks['promp_band_share']['share']

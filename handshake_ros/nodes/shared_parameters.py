@@ -1,6 +1,6 @@
 """Parameters several nodes declare; declared once here so names, defaults and ranges
 cannot drift apart (config/handshake.yaml sets them for all nodes under `/**`)."""
-from handshake_ros.control.reaching_controller import ControllerSettings
+from handshake_ros.control.controller_settings import ControllerSettings
 from handshake_ros.control.target_blending import DEFAULT_ALPHA_S, DEFAULT_TAU_S
 from handshake_ros.runtimes.port import ParameterSpec
 

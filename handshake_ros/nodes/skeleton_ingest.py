@@ -17,7 +17,7 @@ A caller may also pass its own `extrinsic_provider`.
 import math
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+import pinocchio
 
 from handshake_ros.core import frame_validation as fv
 from handshake_ros.core import partner_selection as ps
@@ -42,7 +42,7 @@ INPUT_TYPES = {'pose_array': topics.POSE_ARRAY, 'marker_array': topics.MARKER_AR
 
 def extrinsic_rotation(rpy):
     """Rotation matrix of URDF/TF fixed-axis roll, pitch, yaw: Rz(yaw) Ry(pitch) Rx(roll)."""
-    return Rotation.from_euler('xyz', np.asarray(rpy, dtype=float)).as_matrix()
+    return pinocchio.rpy.rpyToMatrix(*np.asarray(rpy, dtype=float))
 
 
 class SkeletonIngest:

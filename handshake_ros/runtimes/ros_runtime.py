@@ -20,7 +20,6 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 import rclpy.time
-from scipy.spatial.transform import Rotation
 
 from handshake_ros.nodes.registry import node_class
 from handshake_ros.runtimes.port import ParameterError, QOS_RELIABLE, QOS_SENSOR
@@ -254,6 +253,7 @@ class RosPort:
                                                 rclpy.time.Time()).transform
         except transform_exception:
             return None
+        from scipy.spatial.transform import Rotation     # TF users only: 0.5 s to import
         r, t = transform.rotation, transform.translation
         return (Rotation.from_quat([r.x, r.y, r.z, r.w]).as_matrix(),
                 np.array([t.x, t.y, t.z]))

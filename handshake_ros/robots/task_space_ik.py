@@ -26,7 +26,6 @@ import math
 
 import numpy as np
 from scipy.linalg import lapack
-from scipy.optimize import minimize
 
 from handshake_ros.robots.arm_kinematics import CROSS_TENSOR
 
@@ -433,7 +432,8 @@ class TaskSpaceIk:
 
 def reference_solve(kinematics, target, target_cov, prior_mean, prior_cov, start=None):
     """The earlier public approach: scipy L-BFGS-B with finite-difference gradients on the
-    same objective (for the benchmark only)."""
+    same objective (for the benchmark only; scipy.optimize costs a node 0.3 s to import)."""
+    from scipy.optimize import minimize
     px = _precision(target_cov, 3, 'IK target covariance')
     py = _precision(prior_cov, kinematics.dof, 'IK prior covariance')
     mean = np.asarray(prior_mean, dtype=float)

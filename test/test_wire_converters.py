@@ -268,6 +268,11 @@ def test_joint_state_fields_and_checks():
     message.velocity = np.array([np.inf, 0.0])
     with pytest.raises(WireError, match=r'velocity\[0\]'):
         decode(message, JOINT_STATE)
+    # ros2_control behind a position-only controller: velocity and effort all NaN.
+    message.velocity, message.effort = np.full(2, np.nan), np.full(2, np.nan)
+    state = decode(message, JOINT_STATE)
+    np.testing.assert_array_equal(state.positions, [1.0, 2.0])
+    assert state.velocities.shape == (0,)       # unknown, not a reason to drop the state
 
 
 def test_trajectory_fields_and_checks():

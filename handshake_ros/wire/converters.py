@@ -370,10 +370,14 @@ def encode_joint_states(value, backend):
 def decode_joint_states(message):
     positions = _array(message.position, (None,), 'position')
     names = _names(message.name, len(positions), 'name', 'positions')
-    velocities = _array(message.velocity, (None,), 'velocity')
+    velocities = _array(message.velocity, (None,), 'velocity', allow_nan=True)
     if len(velocities) not in (0, len(positions)):
         raise WireError(f'velocity: expected 0 or {len(positions)} values (one per name), '
                         f'got {len(velocities)}')
+    if np.isnan(velocities).any():
+        # ros2_control's joint_state_broadcaster fills interfaces a position-only
+        # controller lacks with NaN: the velocities are unknown, the positions still good.
+        velocities = np.zeros(0)
     return JointStates(stamp=_stamp(message.header), names=names, positions=positions,
                        velocities=velocities)
 

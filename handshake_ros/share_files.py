@@ -32,3 +32,15 @@ def default_model_dir():
 def available_profiles():
     """The shipped robot profiles by name (config/robots/NAME.yaml)."""
     return sorted(p.stem for p in (share_path('config') / 'robots').glob('*.yaml'))
+
+
+def chosen_profiles(values, option='--robot', default=('all',)):
+    """Profile names from repeated option values, each a name, a comma list or `all` (the
+    shipped profiles), in the order given and each once; none given: `default`."""
+    names = []
+    for value in values or default:
+        for name in (part.strip() for part in value.split(',')):
+            if not name:
+                raise ValueError(f'{option} {value!r}: an empty name')
+            names.extend(available_profiles() if name == 'all' else [name])
+    return list(dict.fromkeys(names))

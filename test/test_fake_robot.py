@@ -241,7 +241,7 @@ def test_a_robot_without_meshes_refuses_pictures(robot):
         robot.camera_image(32, 24)
 
 
-@pytest.mark.parametrize('name', ['pepper', 'elenoide', 'romeo'])
+@pytest.mark.parametrize('name', ['pepper', 'elenoide', 'romeo', 'g1', 'icub', 'talos', 'tiago'])
 def test_the_arm_moves_the_same_without_meshes(name):
     """Meshes are for the camera: leaving them out changes no joint motion."""
     profile = load_profile(name)

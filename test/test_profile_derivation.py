@@ -3,12 +3,11 @@ cannot be derived is refused in one line naming the URDF, the link or the chain.
 import numpy as np
 import pytest
 
-from handshake_ros.cli.evaluate_command import chosen_robots
 from handshake_ros.cli.main import main
 from handshake_ros.core.promp import ProMP
-from handshake_ros.robots.profile_derivation import (DerivationError, derive_profile,
-                                                     load_derived)
+from handshake_ros.robots.profile_derivation import DerivationError, derive_profile, load_derived
 from handshake_ros.robots.robot_profile import available_profiles, load_profile
+from handshake_ros.share_files import chosen_profiles
 from handshake_ros.share_files import default_model_dir, PROMP_FILE, share_path
 
 GENERATED = ('g1', 'icub', 'talos', 'tiago')
@@ -174,8 +173,8 @@ def test_command_writes_a_loadable_profile_and_never_overwrites(tmp_path, capsys
 
 def test_evaluate_robot_all_and_lists():
     shipped = available_profiles()
-    assert chosen_robots(None) == shipped and chosen_robots(['all']) == shipped
-    assert chosen_robots(['g1,talos', 'pepper', 'g1']) == ['g1', 'talos', 'pepper']
-    assert chosen_robots(['pepper', 'all'])[0] == 'pepper'
+    assert chosen_profiles(None) == shipped and chosen_profiles(['all']) == shipped
+    assert chosen_profiles(['g1,talos', 'pepper', 'g1']) == ['g1', 'talos', 'pepper']
+    assert chosen_profiles(['pepper', 'all'])[0] == 'pepper'
     with pytest.raises(ValueError, match='an empty name'):
-        chosen_robots(['pepper,,romeo'])
+        chosen_profiles(['pepper,,romeo'])

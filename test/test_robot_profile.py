@@ -141,7 +141,8 @@ def test_actuator_model_for_all_joints_and_per_joint(tmp_path):
 
 
 def test_unknown_profile_and_bad_yaml(tmp_path):
-    with pytest.raises(ProfileError, match='shipped: elenoide, pepper, romeo'):
+    shipped = 'shipped: elenoide, g1, icub, pepper, romeo, talos, tiago'
+    with pytest.raises(ProfileError, match=shipped):
         load_profile('nao')
     bad = tmp_path / 'bad.yaml'
     bad.write_text('robot: [1, 2\n')

@@ -6,7 +6,10 @@ import logging
 
 from handshake_ros.core.progress import progress_bar
 from handshake_ros.robots.actuator_model import ACTUATOR_MODES
-from handshake_ros.share_files import available_profiles
+from handshake_ros.share_files import available_profiles, chosen_profiles
+
+#: The spatial figures' robots by default: the three profiles written by hand.
+SPATIAL_ROBOTS = 'pepper,elenoide,romeo'
 
 
 def add_parser(sub):
@@ -38,6 +41,10 @@ def add_parser(sub):
                              "velocity limits); profile: with the robot profile's command "
                              'delay and first-order lag, like the real arm (default: '
                              '%(default)s)')
+    parser.add_argument('--spatial-robots', action='append', metavar='NAME[,NAME...]',
+                        help='robots of the spatial robustness figures: names, a comma list '
+                             f'or all (repeatable; default: {SPATIAL_ROBOTS}; each adds a few '
+                             'seconds)')
     parser.add_argument('--quiet', action='store_true', help='no progress bar')
     parser.set_defaults(run=run)
 
@@ -60,7 +67,7 @@ def run(args):
     span = GRID_OFFSETS[-1]
     grid = tuple(span * (2 * i / (args.grid - 1) - 1) for i in range(args.grid)) \
         if args.grid > 1 else (0.0,)
-    robots = available_profiles()
+    robots = chosen_profiles(args.spatial_robots, '--spatial-robots', (SPATIAL_ROBOTS,))
     logging.getLogger('handshake_ros.sim.fake_robot').setLevel(logging.ERROR)
     logging.getLogger('handshake_ros.inprocess').setLevel(logging.ERROR)
     total = 1 + args.episodes + 2 + len(robots)

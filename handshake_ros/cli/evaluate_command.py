@@ -10,8 +10,8 @@ from pathlib import Path
 from handshake_ros.control.controller_settings import ControllerSettings, METHODS
 from handshake_ros.core.progress import progress_bar
 from handshake_ros.robots.actuator_model import ACTUATOR_MODES, chosen_actuator
-from handshake_ros.share_files import (available_profiles, default_model_dir, PREDICTOR_FILE,
-                                       PROMP_FILE)
+from handshake_ros.share_files import (available_profiles, chosen_profiles, default_model_dir,
+                                       PREDICTOR_FILE, PROMP_FILE)
 
 
 def add_parser(sub):
@@ -91,18 +91,6 @@ def controller_settings(assignments):
     return ControllerSettings(**values)
 
 
-def chosen_robots(values):
-    """Profile names from repeated --robot values, each a name, a comma list or `all`
-    (the shipped profiles), in the order given and each once; none given: all."""
-    names = []
-    for value in values or ['all']:
-        for name in (part.strip() for part in value.split(',')):
-            if not name:
-                raise ValueError(f'--robot {value!r}: an empty name')
-            names.extend(available_profiles() if name == 'all' else [name])
-    return list(dict.fromkeys(names))
-
-
 def run(args):
     import numpy as np
 
@@ -130,7 +118,7 @@ def run(args):
     predictor = load_predictor(models / PREDICTOR_FILE)
     data = load_episodes(args.data)
     train_idx, test_idx = split_by_performer(data.performers, args.test_fraction, args.seed)
-    robots = [load_profile(name) for name in chosen_robots(args.robot)]
+    robots = [load_profile(name) for name in chosen_profiles(args.robot)]
     if args.fit_placement:
         training = [data.episodes[i] for i in train_idx]
         for profile in robots:

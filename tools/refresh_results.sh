@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Refresh results/ and the README's results section from the commands that make them.
 # Deterministic inputs: the training corpus of the shipped models (synth seed 2026, 630
-# recordings) and the demo's own people (seed 4242). About 6 minutes on 2 cores.
+# recordings) and the demo's own people (seed 4242). About 30 minutes on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ ! -f data/train_episodes.npz ]; then
@@ -11,7 +11,9 @@ if [ ! -f data/train_episodes.npz ]; then
 fi
 mkdir -p results
 cp models/training_report.json results/training_report.json
-handshake evaluate --data data/train_episodes.npz --out data/eval --quiet
+# Every shipped profile (--robot all): the four generated ones with the three written by
+# hand, one table with each robot's reachable share.
+handshake evaluate --data data/train_episodes.npz --robot all --out data/eval --quiet
 cp data/eval/evaluation.json results/evaluation.json
 # Real people, where this machine has the development recordings (they never enter the
 # repository or the models; a clone without ../shared keeps the last real results).

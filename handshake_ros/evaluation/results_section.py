@@ -98,8 +98,9 @@ def _closed_loop_rows(evaluation, people):
             f'{entry[m]["final_error_m"]["mean"]:.4f} ± {entry[m]["final_error_m"]["std"]:.4f}'
             if m in entry and entry[m].get('episodes') else '–' for m in METHODS)
         violations = sum(entry[m]['all_episodes']['limit_violations'] for m in present)
-        lines.append(f'| {people} | {robot} ({lstm["episodes"]} / {everyone["episodes"]}) | '
-                     f'{errors} | {everyone["final_error_m"]["mean"]:.4f} | '
+        share = lstm['episodes'] / everyone['episodes'] if everyone['episodes'] else 0.0
+        lines.append(f'| {people} | {robot} ({lstm["episodes"]} / {everyone["episodes"]}, '
+                     f'{share:.0%}) | {errors} | {everyone["final_error_m"]["mean"]:.4f} | '
                      f'{lstm["arrival_delay_s"]["mean"]:+.3f} | '
                      f'{lstm["onset_delay_s"]["mean"]:.3f} | {violations} |')
     return lines

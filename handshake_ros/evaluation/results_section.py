@@ -127,7 +127,7 @@ def _human_onset(onset):
             f'{human["responder"]["mean"]:.3f} s)')
 
 
-def _goals(evaluation, bench, onset=None, real=None):
+def _goals(evaluation, bench, onset=None, real=None, folder='results', demo=None):
     """The issues' goals against what was measured, met or not."""
     robots = evaluation['robots']
 
@@ -200,15 +200,34 @@ def _goals(evaluation, bench, onset=None, real=None):
                        f'({idle["idle_stretches"]} stretches); {idle["fired"]} of '
                        f'{idle["repetitions"]} reaches fired', idle['false_starts'] == 0
                        and idle['fired'] == idle['repetitions']))
-    ik = bench['stages'].get('ik_solve_pepper')
-    if ik:
-        checks.append(('IK solve p99 < 150 µs (Pepper, `ik_solve_pepper`)',
-                       f'{ik["p99_us"]:.1f} µs', ik['p99_us'] < 150))
-    checks += [
-        ('whole step p99 <= 1 ms', f'{bench["total"]["p99_us"] / 1000:.3f} ms',
-         bench['total']['p99_us'] <= 1000),
-        ('>= 10x faster than the reference (p50)', f'{bench["speedup_p50"]}x',
-         bench['speedup_p50'] >= 10)]
+    if bench.get('goals'):          # the bench's own table (handshake bench prints it)
+        checks += [(row['goal'], row['measured'].replace(' us', ' µs'), row['met'])
+                   for row in bench['goals']]
+    else:
+        ik = bench['stages'].get('ik_solve_pepper')
+        if ik:
+            checks.append(('IK solve p99 < 150 µs (Pepper, `ik_solve_pepper`)',
+                           f'{ik["p99_us"]:.1f} µs', ik['p99_us'] < 150))
+        checks += [
+            ('whole step p99 <= 1 ms', f'{bench["total"]["p99_us"] / 1000:.3f} ms',
+             bench['total']['p99_us'] <= 1000),
+            ('>= 10x faster than the reference (p50)', f'{bench["speedup_p50"]}x',
+             bench['speedup_p50'] >= 10)]
+    cli = _optional(folder, 'cli_startup.json')
+    if cli:
+        rows = cli['commands'].values()
+        slowest, memory = max(r['max_s'] for r in rows), max(r['peak_rss_mb'] for r in rows)
+        checks.append(('`handshake --help`, `COMMAND --help` <= 1 s and <= 100 MB',
+                       f'{slowest:.2f} s, {memory:.0f} MB', slowest <= 1.0 and memory <= 100))
+    nodes = _optional(folder, 'node_startup.json')
+    if nodes:
+        alone = max(n['median_s'] for n in nodes['alone'].values())
+        together = max(n['median_s'] for n in nodes['launched_together'].values())
+        checks.append(('every node ready <= 2 s (alone; the launch graph at once)',
+                       f'{alone:.2f} s; {together:.2f} s', alone <= 2.0))
+    if demo and demo.get('wall_seconds'):
+        checks.append(('`handshake demo` <= 30 s', f'{demo["wall_seconds"]:.0f} s',
+                       demo['wall_seconds'] <= 30))
     lines = ['| goal | measured | |', '|---|---|---|']
     lines += [f'| {goal} | {value} | {mark(ok)} |' for goal, value, ok in checks]
     return lines
@@ -226,6 +245,52 @@ def _memory(folder):
             f'{memory["commands"]} commands (dropped: {memory["dropped"] or "none"}); '
             f'resident memory {memory["rss_at_baseline_mb"]:.1f} MB at frame '
             f'{memory["baseline_frame"]} and {memory["rss_at_end_mb"]:.1f} MB at the end.']
+
+
+def _startup(folder, demo):
+    """Waiting times: `--help`, node start-up (alone and launched together), the demo."""
+    lines = []
+    cli = _optional(folder, 'cli_startup.json')
+    if cli:
+        rows = cli['commands'].values()
+        lines += ['', f'**Start-up** (`{cli["command"]}`, `results/cli_startup.json`): '
+                  f'`handshake --help` and every `handshake COMMAND --help`, each a new '
+                  f'process: median {min(r["median_s"] for r in rows):.2f}-'
+                  f'{max(r["median_s"] for r in rows):.2f} s, slowest run '
+                  f'{max(r["max_s"] for r in rows):.2f} s, peak RSS at most '
+                  f'{max(r["peak_rss_mb"] for r in rows):.0f} MB (goal <= '
+                  f'{cli["goal_s"]:.0f} s and <= {cli["goal_mb"]:.0f} MB).']
+    nodes = _optional(folder, 'node_startup.json')
+    if nodes:
+        lines += ['', f'Nodes (`{nodes["command"]}`, `results/node_startup.json`): seconds '
+                  'from process start to `... running` (subscriptions made), median of '
+                  f'the runs; goal <= {nodes["goal_s"]:.0f} s.', '',
+                  '| node | alone | the launch graph started at once |', '|---|---|---|']
+        together = nodes['launched_together']
+        for name, alone in nodes['alone'].items():
+            both = together.get(name)
+            lines.append(f'| {name} | {alone["median_s"]:.2f} | '
+                         + (f'{both["median_s"]:.2f} |' if both else '– |'))
+    if demo.get('wall_seconds'):
+        lines += ['', f'`handshake demo` took {demo["wall_seconds"]:.0f} s '
+                  '(`results/demo_report.json`, goal <= 30 s).']
+    return lines
+
+
+def _promp_peer(bench):
+    """Our ProMP against movement_primitives on the same task, when the bench ran both."""
+    peer = bench.get('promp_peer')
+    if not peer or peer.get('conditioning_speedup_p50') is None:
+        return []
+    rows = ['', f'**ProMP against its peer** ({peer["task"]}; the same `handshake bench` run): '
+            'p50 / p99 (µs).', '', '| operation | handshake_ros | movement_primitives | '
+            'ratio (p50) |', '|---|---|---|---|']
+    for name, entry in peer['operations'].items():
+        ours, theirs = entry['ours'], entry['theirs']
+        rows.append(f'| {name} | {ours["p50_us"]:.1f} / {ours["p99_us"]:.1f} | '
+                    f'{theirs["p50_us"]:.1f} / {theirs["p99_us"]:.1f} | '
+                    f'{entry["speedup_p50"]}× |')
+    return rows
 
 
 def _onset(folder):
@@ -322,11 +387,13 @@ def results_markdown(folder):
             'the history, L-BFGS-B IK with finite differences) on the same inputs: '
             f'{bench["speedup_p50"]}× faster at p50.', '']
     out += _bench(bench)
+    out += _promp_peer(bench)
+    out += _startup(folder, demo)
     out += _memory(folder)
     onset_lines, onset = _onset(folder)
     out += onset_lines
     out += ['', '**Against the goals of the issues** (from the files above):', '']
-    out += _goals(evaluation, bench, onset, real)
+    out += _goals(evaluation, bench, onset, real, folder, demo)
     out += ['', END]
     return '\n'.join(out)
 

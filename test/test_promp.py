@@ -595,7 +595,7 @@ def test_a_header_declaring_a_huge_array_is_refused_before_reading_it(promp, tmp
 def test_benchmark_reports_every_case():
     result = benchmark_promp(repeats=3)
     assert set(result) == {'fit_200x4', 'condition', 'condition_full_cov',
-                           'mean_trajectory_100'}
+                           'conditioned_mean_two', 'mean_trajectory_100'}
     for case in result.values():
         assert 0.0 < case['p50_us'] <= case['p99_us']
 
@@ -617,3 +617,84 @@ def test_conditioned_mean_is_the_posterior_mean(promp, covs):
     np.testing.assert_allclose(mean(0.5), promp.condition_many(observations).mean(0.5),
                                atol=1e-9)
     np.testing.assert_allclose(promp.conditioned_mean([])(phases), promp.mean(phases))
+
+
+# --- the fast conditioning against the textbook update ------------------------------------
+
+def reference_posterior(promp, observations):
+    """Conditioning as the paper writes it, H built literally, every observation at once: the
+    Kalman update with OBSERVATION_FLOOR on R's diagonal and the Joseph-form covariance
+    (I - KH) C (I - KH)^T + K R K^T, what the earlier code computed (its _kalman)."""
+    dof = promp.dof
+    h = np.vstack([kron_h(promp.basis, phase, dof) for phase, _, _ in observations])
+    blocks = [np.diag(np.broadcast_to(np.asarray(cov, dtype=float), (dof,)))
+              if np.ndim(cov) < 2 else np.asarray(cov, dtype=float)
+              for _, _, cov in observations]
+    noise = np.zeros((len(blocks) * dof,) * 2)
+    for index, block in enumerate(blocks):
+        noise[index * dof:(index + 1) * dof, index * dof:(index + 1) * dof] = block
+    noise += OBSERVATION_FLOOR * np.eye(len(noise))
+    value = np.concatenate([np.asarray(v, dtype=float) - promp.offset for _, v, _ in observations])
+    innovation = h @ promp.cov_w @ h.T + noise
+    gain = np.linalg.solve(innovation, h @ promp.cov_w).T
+    mean = promp.mean_w + gain @ (value - h @ promp.mean_w)
+    keep = np.eye(len(mean)) - gain @ h
+    return mean, keep @ promp.cov_w @ keep.T + gain @ noise @ gain.T
+
+
+def assert_matches_reference(posterior, promp, observations):
+    mean, cov = reference_posterior(promp, observations)
+    # Round-off only, amplified by the innovation's condition number: via-points 0.05 apart
+    # in phase move the mean by ~1e-12 (relative) between any two exact implementations (the
+    # earlier code too). The covariance shrinks a thousandfold at a via-point, so it is
+    # compared at the prior's scale.
+    np.testing.assert_allclose(posterior.mean_w, mean, rtol=0, atol=1e-10 * np.abs(mean).max())
+    np.testing.assert_allclose(posterior.cov_w, cov, rtol=0,
+                               atol=1e-12 * np.abs(promp.cov_w).max())
+    assert_spd(posterior.cov_w)
+
+
+COVARIANCES = [1e-4, np.array([1e-4, 2e-4, 5e-5, 1e-3]),
+               random_spd(np.random.default_rng(3), 4, 1e-3)]
+
+
+@pytest.mark.parametrize('offset', [np.zeros(4), np.array([0.5, -1.0, 2.0, 0.1])])
+@pytest.mark.parametrize('cov', COVARIANCES, ids=['variance', 'variances', 'full'])
+def test_condition_equals_the_textbook_update(promp, offset, cov):
+    model = promp.affine(np.eye(4), offset)
+    rng = np.random.default_rng(11)
+    for phase in [0.0, 1.0, -0.2, 1.3, *rng.uniform(0.0, 1.0, 6)]:
+        value = model.mean(phase) + rng.normal(scale=0.1, size=4)
+        observation = (min(max(phase, 0.0), 1.0), value, cov)
+        assert_matches_reference(model.condition(phase, value, cov), model, [observation])
+
+
+@pytest.mark.parametrize('kinds', [(2, 0), (0, 1), (1, 2, 0), (2,)])
+def test_condition_many_and_conditioned_mean_equal_the_textbook_update(promp, kinds):
+    model = promp.affine(np.eye(4), np.array([0.3, 0.0, -0.4, 1.0]))
+    rng = np.random.default_rng(12)
+    observations = [(phase, model.mean(phase) + rng.normal(scale=0.1, size=4), COVARIANCES[kind])
+                    for phase, kind in zip([1.0, *rng.uniform(0.0, 1.0, 2)], kinds)]
+    assert_matches_reference(model.condition_many(observations), model, observations)
+    mean, _ = reference_posterior(model, observations)
+    phases = np.linspace(0.0, 1.0, 11)
+    expected = kron_h(model.basis, phases, 4) @ mean
+    np.testing.assert_allclose(model.conditioned_mean(observations)(phases).T.reshape(-1),
+                               expected + np.repeat(model.offset, 11), atol=1e-10)
+
+
+def test_a_posterior_is_conditioned_on_its_own_covariance(promp):
+    # Each ProMP caches a rearranged copy of its covariance for conditioning; a posterior
+    # must not inherit its prior's.
+    first = (0.3, promp.mean(0.3) + 0.1, 1e-3)
+    second = (0.8, promp.mean(0.8) - 0.1, COVARIANCES[2])
+    posterior = promp.condition(*first)
+    assert_matches_reference(posterior.condition(*second), posterior, [second])
+    assert_matches_reference(posterior.condition(*second), promp, [first, second])
+
+
+def test_single_basis_rows_equal_the_vectorised_basis():
+    for basis in [*BASIS_PRESETS.values(), RbfBasis(2, 1e-4), RbfBasis(4, 0.02, False)]:
+        for phase in [0.0, 1.0, 0.5, 0.123, 0.999]:
+            # Rows sum to one: an absolute round-off bound (math.exp vs numpy's exp).
+            np.testing.assert_allclose(basis._row(phase), basis(phase)[0], rtol=0, atol=1e-15)

@@ -2,6 +2,7 @@
 
 Budgets: fit of 200 demos x 4 DoF < 5 ms, one condition (D=4, K=8) < 30 us,
 mean_trajectory(100) < 10 us. A benchmark, not a test: the numbers depend on the machine.
+`benchmarks/promp_peer.py` times the same operations beside movement_primitives'.
 """
 import itertools
 
@@ -28,6 +29,8 @@ def benchmark_promp(repeats=2000, seed=0):
     The fit runs repeats // 20 times (at least 1): about a millisecond each. 'condition' uses
     per-DoF variances (the current joint state), 'condition_full_cov' a full (D, D) matrix
     (an IK solution's Laplace covariance), both at a phase and value that change every call.
+    'conditioned_mean_two' is what the controller computes every frame: the posterior mean
+    given the goal at phase 1 (full covariance) and the current state (one variance).
     """
     rng = np.random.default_rng(seed)
     demos = synthetic_demos(rng)
@@ -42,9 +45,15 @@ def benchmark_promp(repeats=2000, seed=0):
         phase = next(phases)
         return promp.condition(phase, values[int(phase * 63)], cov)
 
+    def conditioned_mean():
+        phase = next(phases)
+        return promp.conditioned_mean([(1.0, values[-1], full_cov),
+                                       (phase, values[int(phase * 63)], 1e-4)])
+
     return {
         'fit_200x4': time_call(lambda: ProMP.fit(demos, promp.basis), max(1, repeats // 20)),
         'condition': time_call(lambda: condition(variances), repeats),
         'condition_full_cov': time_call(lambda: condition(full_cov), repeats),
+        'conditioned_mean_two': time_call(conditioned_mean, repeats),
         'mean_trajectory_100': time_call(lambda: promp.mean_trajectory(100), repeats),
     }

@@ -20,7 +20,7 @@ import operator
 import zipfile
 
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve, lapack
+from scipy.linalg import blas, cho_factor, cho_solve, lapack
 
 FILE_FORMAT = 'handshake_promp'
 FILE_VERSION = 1
@@ -39,7 +39,7 @@ _FIT_METHODS = ('ridge', 'jerk')
 
 
 def _frozen(array):
-    array.flags.writeable = False
+    array.setflags(write=False)   # a third of the cost of `array.flags.writeable = False`
     return array
 
 
@@ -76,6 +76,34 @@ def _regularised(cov, amount):
     """cov + amount * (mean variance + tiny) * I: scale-aware, and PD even for cov = 0."""
     dim = cov.shape[0]
     return cov + amount * (np.trace(cov) / dim + _TINY) * np.eye(dim)
+
+
+def _all_finite(vector):
+    """A short 1-D array holds no NaN or inf; for a few values plain Python beats numpy's
+    isfinite-and-reduce (two calls of ~1 us each)."""
+    return all(map(math.isfinite, vector.tolist()))
+
+
+def _triangles(dof):
+    """Getters of the strictly lower and the mirrored upper entries of a flat (D, D)."""
+    pairs = [(row * dof + col, col * dof + row) for row in range(dof) for col in range(row)]
+    return operator.itemgetter(*(a for a, _ in pairs)), operator.itemgetter(*(b for _, b in pairs))
+
+
+_TRIANGLES = {}
+
+
+def _asymmetry(values, dof):
+    """max |A - A^T| of a finite (D, D) matrix given as its D^2 values (a list). For a 4 x 4
+    C-level maps over item getters cost a fifth of numpy's abs(A - A.T).max()."""
+    if dof < 3:
+        return abs(values[1] - values[2]) if dof == 2 else 0.0
+    getters = _TRIANGLES.get(dof)
+    if getters is None:
+        getters = _TRIANGLES[dof] = _triangles(dof)
+    lower, upper = getters
+    differences = list(map(operator.sub, lower(values), upper(values)))
+    return max(max(differences), -min(differences))
 
 
 def _is_pd(matrix):
@@ -123,6 +151,11 @@ class RbfBasis:
         centres = np.linspace(0.0, 1.0, count) if count > 1 else np.array([0.5])
         object.__setattr__(self, '_centres', _frozen(centres))
         object.__setattr__(self, '_centre_list', tuple(centres.tolist()))
+        # The ends of the phase, computed once: every frame conditions the goal at phase 1,
+        # and phases saturate there.
+        object.__setattr__(self, '_end_rows', {})
+        object.__setattr__(self, '_end_rows', {end: tuple(self._row_values(end))
+                                               for end in (0.0, 1.0)})
 
     def __call__(self, phase):
         """(N, K) basis values; phase (scalar or (N,)) is clipped to [0, 1]."""
@@ -151,13 +184,23 @@ class RbfBasis:
         return (g3 - 3.0 * p2 * s1 - 3.0 * p1 * s2 - p0 * s3) / s0
 
     def _row(self, z):
-        """(K,) basis at one clipped phase (a float); plain math beats numpy's call overhead."""
+        """(K,) basis at one clipped phase (a float)."""
+        return np.array(self._row_values(z))
+
+    def _row_values(self, z):
+        """The K basis values at one clipped phase (a float) as a sequence: plain math beats
+        numpy's call overhead at this size."""
+        row = self._end_rows.get(z)
+        if row is not None:
+            return row
         coef = -0.5 / self.width
         if not self.normalized:
-            return np.array([math.exp(coef * (z - c) ** 2) for c in self._centre_list])
-        nearest = min(abs(z - c) for c in self._centre_list) ** 2
-        values = [math.exp(coef * ((z - c) ** 2 - nearest)) for c in self._centre_list]
-        return np.array(values) / sum(values)
+            return [math.exp(coef * (z - c) ** 2) for c in self._centre_list]
+        squares = [(z - c) * (z - c) for c in self._centre_list]
+        nearest = min(squares)
+        values = [math.exp(coef * (square - nearest)) for square in squares]
+        total = sum(values)
+        return [value / total for value in values]
 
     def _rows(self, z):
         gauss = self._gaussians(z)
@@ -331,14 +374,15 @@ def _observation_cov(cov, dof, label):
     if cov.ndim == 1:
         if cov.shape != (dof,):
             raise ValueError(f'{label}: variance shape {cov.shape} is not () or ({dof},)')
-        # Comparisons with NaN are false, so this also rejects NaN.
-        if not (cov.min() > 0.0 and cov.max() < math.inf):
+        variances = cov.tolist()
+        if not (all(map(math.isfinite, variances)) and min(variances) > 0.0):
             raise ValueError(f'{label}: variances must be finite and > 0, got {cov}')
         return cov
     if cov.shape != (dof, dof):
         raise ValueError(f'{label}: covariance shape {cov.shape} is not ({dof}, {dof})')
-    # One test for NaN, inf (both make the difference NaN) and asymmetry.
-    if not np.abs(cov - cov.T).max() <= 1e-9 * np.abs(cov).max():
+    values = cov.ravel().tolist()
+    if not (all(map(math.isfinite, values))
+            and _asymmetry(values, dof) <= 1e-9 * max(max(values), -min(values))):
         raise ValueError(f'{label}: covariance is not finite and symmetric')
     if not _is_pd(cov):
         raise ValueError(f'{label}: covariance is not positive definite')
@@ -470,12 +514,28 @@ class ProMP:
         phase = float(phase)
         if not math.isfinite(phase):
             raise ValueError(f'phase must be finite, got {phase}')
-        phi = self.basis._row(min(max(phase, 0.0), 1.0))[None]
-        dof = self.dof
+        dof = self.offset.shape[0]
         value = np.asarray(value, dtype=float)
-        if value.shape != (dof,) or not np.isfinite(value).all():
+        if value.shape != (dof,) or not _all_finite(value):
             raise ValueError(f'value must be a finite ({dof},) array, got {value!r}')
-        return self._kalman(phi, value[None], _observation_cov(cov, dof, 'observation'))
+        noise = _observation_cov(cov, dof, 'observation')
+        # _innovation for one observation, inlined: this is the per-frame path.
+        phi = self.basis._row(min(max(phase, 0.0), 1.0))
+        count = self.basis.count
+        dim = dof * count
+        products = np.dot(phi, self._by_basis)
+        h_cov = products[:dof * dim].reshape(dof, dim)
+        flat = np.dot(h_cov.reshape(dof * dof, count), phi)   # S row by row, H C H^T
+        if type(noise) is float or noise.ndim == 1:
+            flat[::dof + 1] += noise + OBSERVATION_FLOOR
+            innovation = flat.reshape(dof, dof)
+        else:
+            innovation = flat.reshape(dof, dof)
+            innovation += noise
+            flat[::dof + 1] += OBSERVATION_FLOOR
+        residual = value - self.offset
+        residual -= products[dof * dim:]
+        return self._posterior(h_cov, innovation, residual)
 
     def condition_many(self, observations):
         """Posterior given several (phase, value, cov) observations, all in one update.
@@ -493,84 +553,122 @@ class ProMP:
         stacked = self._observations(observations)
         if stacked is None:
             return self.mean
-        cov_ht, innovation, residual = self._innovation(*stacked)
+        h_cov, innovation, residual = self._innovation(*stacked)
         _, solved, info = lapack.dposv(innovation, residual)
         if info != 0:
             raise np.linalg.LinAlgError('innovation covariance is not positive definite')
-        return PosteriorMean(self.basis, self.mean_w + cov_ht @ solved, self.offset)
+        return PosteriorMean(self.basis, self.mean_w + np.dot(solved, h_cov), self.offset)
 
     def _observations(self, observations):
-        """(phi (m, K), values (m, D), noise) of checked observations, None if there are
-        none; noise is R as in `_kalman`."""
-        phases, values, blocks = [], [], []
+        """(phi (m, K), values (m D,), noise blocks) of checked observations, None if there
+        are none; see `_innovation`."""
+        rows, values, blocks = [], [], []
         dof = self.dof
         for index, (phase, value, cov) in enumerate(observations):
             label = f'observation {index}'
-            phases.append(np.asarray(phase, dtype=float))
-            if phases[-1].ndim != 0:
+            phase = np.asarray(phase, dtype=float)
+            if phase.ndim != 0:
                 raise ValueError(f'{label}: phase must be a scalar')
+            phase = float(phase)
+            if not math.isfinite(phase):
+                raise ValueError(f'{label}: phase must be finite, got {phase}')
+            rows.append(self.basis._row_values(min(max(phase, 0.0), 1.0)))
             value = np.asarray(value, dtype=float)
-            if value.shape != (dof,) or not np.isfinite(value).all():
+            if value.shape != (dof,) or not _all_finite(value):
                 raise ValueError(f'{label}: value must be a finite ({dof},) array')
             values.append(value)
             blocks.append(_observation_cov(cov, dof, label))
-        if not phases:
+        if not rows:
             return None
-        count = len(blocks)
-        diagonals = [np.broadcast_to(block, (dof,)) for block in blocks if np.ndim(block) < 2]
-        if len(diagonals) == count:
-            noise = np.concatenate(diagonals)
-        else:
-            noise = np.zeros((count, dof, count, dof))
-            for index, block in enumerate(blocks):
-                noise[index, :, index, :] = block if np.ndim(block) == 2 else np.diag(
-                    np.broadcast_to(block, (dof,)))
-            noise = noise.reshape(count * dof, count * dof)
-        return self.basis(np.stack(phases)), np.stack(values), noise
+        return np.array(rows), np.concatenate(values), blocks
 
-    def _innovation(self, phi, values, noise):
-        """C H^T (dim, m D), S = H C H^T + R (m D, m D) and the residual y - offset - H mu
-        (m D,) of observations at basis rows phi (m, K); see `_kalman`."""
+    @functools.cached_property
+    def _by_basis(self):
+        """(K, D dim + D): cov_w rearranged so that row k holds the rows e K + k of cov_w for
+        every DoF e, then the column k of mean_w as (D, K). For observations at basis rows
+        phi (m, K), phi @ this holds H C (read as (m D, dim)) and then H mu, in one product.
+        Computed once per ProMP: a controller conditions the same prior every frame."""
         dof, count = self.dof, self.basis.count
-        dim, rows = dof * count, phi.shape[0] * dof
-        cov_ht = (self.cov_w.reshape(dim * dof, count) @ phi.T).reshape(
-            dim, dof, -1).transpose(0, 2, 1).reshape(dim, rows)
-        innovation = (phi @ cov_ht.reshape(dof, count, rows)).transpose(1, 0, 2).reshape(
-            rows, rows)
-        if np.ndim(noise) == 2:
-            innovation += noise
-            innovation.flat[::rows + 1] += OBSERVATION_FLOOR
+        cov = self.cov_w.reshape(dof, count, dof * count).transpose(1, 0, 2).reshape(count, -1)
+        return _frozen(np.concatenate([cov, self.mean_w.reshape(dof, count).T], axis=1))
+
+    def _innovation(self, phi, values, blocks):
+        """H C (m D, dim), S = H C H^T + R (m D, m D) and the residual y - offset - H mu
+        (m D,) of observations at basis rows phi ((K,) for one, else (m, K)) with values
+        (m D,) and noise blocks (a variance, (D,) variances or a (D, D) matrix each).
+
+        OBSERVATION_FLOOR is added to the diagonal of S. Rows are ordered (observation,
+        dof); H is never formed: its row (i, e) is phi[i] at the columns of DoF e. np.dot
+        rather than @: on arrays this small its call costs ~0.5 us less.
+        """
+        dof, count = self.dof, self.basis.count
+        dim = dof * count
+        products = np.dot(phi, self._by_basis)
+        if phi.ndim == 1:
+            rows = dof
+            h_cov = products[:dof * dim].reshape(dof, dim)
+            innovation = np.dot(h_cov.reshape(dof * dof, count), phi).reshape(dof, dof)
+            residual = values - self.offset
+            residual -= products[dof * dim:]
         else:
-            innovation.flat[::rows + 1] += noise + OBSERVATION_FLOOR
-        residual = (values - self.offset - phi @ self.mean_w.reshape(dof, count).T).reshape(
-            rows)
-        return cov_ht, innovation, residual
+            rows = phi.shape[0] * dof
+            h_cov = products[:, :dof * dim].reshape(rows, dim)
+            innovation = np.ascontiguousarray(
+                np.dot(h_cov.reshape(rows * dof, count), phi.T).reshape(rows, dof, -1)
+                .transpose(0, 2, 1)).reshape(rows, rows)
+            residual = values - (products[:, dof * dim:] + self.offset).reshape(rows)
+        # The variances (and the floor) go onto the diagonal in one addition; full blocks
+        # are added in place through views (`a[s] += b` would also copy the view back).
+        variances = []
+        for index, block in enumerate(blocks):
+            if type(block) is float:
+                variances += [block + OBSERVATION_FLOOR] * dof
+            elif block.ndim == 1:
+                variances += [variance + OBSERVATION_FLOOR for variance in block.tolist()]
+            else:
+                start = index * dof
+                view = innovation[start:start + dof, start:start + dof]
+                view += block
+                variances += [OBSERVATION_FLOOR] * dof
+        # A view (innovation is a fresh C-contiguous array): the addition reaches it.
+        diagonal = innovation.reshape(-1)[::rows + 1]
+        diagonal += variances
+        return h_cov, innovation, residual
 
-    def _kalman(self, phi, values, noise):
-        """Kalman update of the weights for observations at phases with basis rows phi (m, K).
-
-        noise is R as an (m D, m D) matrix, or its diagonal (a vector or one variance);
-        OBSERVATION_FLOOR is added to its diagonal.
+    def _kalman(self, phi, values, blocks):
+        """Kalman update of the weights for observations at basis rows phi; see `_innovation`.
 
         Paper Eqs. gain / mu_update: K = C H^T S^-1 with S = H C H^T + R, mu' = mu + K (y -
         offset - H mu). The covariance uses the Joseph form (I - KH) C (I - KH)^T + K R K^T,
         expanded to C - K H C - C H^T K^T + K S K^T = C + U + U^T with U = (K S / 2 - C H^T)
         K^T: only rank-(m D) products, and exactly symmetric. Unlike C - K H C it stays
-        positive semi-definite under errors in K (they only add dK S dK^T). Observation rows
-        are ordered (observation, dof); H is never formed.
+        positive semi-definite under errors in K (they only add dK S dK^T).
         """
-        cov_ht, innovation, residual = self._innovation(phi, values, noise)
+        h_cov, innovation, residual = self._innovation(phi, values, blocks)
+        return self._posterior(h_cov, innovation, residual)
+
+    def _posterior(self, h_cov, innovation, residual):
+        """The ProMP after the update of `_kalman` from the terms of `_innovation`."""
         # Raw LAPACK Cholesky solve: a third of the cost of np.linalg.solve at this size.
-        _, solved, info = lapack.dposv(innovation, cov_ht.T)
+        # solved = S^-1 H C = K^T (C and S are symmetric), Fortran-ordered.
+        _, solved, info = lapack.dposv(innovation, h_cov)
         if info != 0:
             raise np.linalg.LinAlgError('innovation covariance is not positive definite')
-        gain = solved.T
-        half = (gain @ (0.5 * innovation) - cov_ht) @ gain.T
+        # K S / 2 - C H^T in one BLAS call; the transposes are views, nothing is copied.
+        # Positional flags (trans_a, trans_b, overwrite_c): f2py parses keywords slower.
+        factor = blas.dgemm(0.5, solved, innovation.T, -1.0, h_cov.T, 1, 1, 1)
+        half = np.dot(factor, solved)
+        cov = half.T.copy()   # then += half: faster than half + half.T, the same sums
+        cov += half
+        cov += self.cov_w
         new = object.__new__(ProMP)
         # Skips __post_init__: the update preserves every invariant it checks, and
         # re-validating would cost more than the update itself on this per-frame path.
-        new.__dict__.update(self.__dict__, mean_w=_frozen(self.mean_w + gain @ residual),
-                            cov_w=_frozen(self.cov_w + (half + half.T)))
+        # Only the fields are copied, not what is cached for this ProMP's covariance.
+        mean = np.dot(residual, solved)
+        mean += self.mean_w
+        new.__dict__.update(basis=self.basis, noise=self.noise, offset=self.offset,
+                            dof_names=self.dof_names, mean_w=_frozen(mean), cov_w=_frozen(cov))
         return new
 
     def affine(self, scale, shift, dof_names=None):

@@ -20,14 +20,15 @@ def report():
 
 def test_both_sides_are_timed_on_every_case(report):
     assert report['peer'].startswith('movement_primitives ')
-    assert set(report['cases']) == CASES
-    for name, case in report['cases'].items():
-        for side in ('ours', 'peer'):
+    assert set(report['operations']) == CASES
+    assert report['conditioning_speedup_p50'] == report['operations']['condition']['speedup_p50']
+    for name, case in report['operations'].items():
+        for side in ('ours', 'theirs'):
             timing = case[side]
             assert 0.0 < timing['p50_us'] <= timing['p99_us']
             assert timing['repeats'] == (1 if name == 'fit_200x40' else 7)
         assert case['speedup_p50'] > 0.0 and case['speedup_p99'] > 0.0
-    assert report['task']['basis_width'] == promp_peer.PEER_WIDTH
+    assert report['settings']['basis_width'] == promp_peer.PEER_WIDTH
 
 
 def test_both_sides_give_the_same_results(report):
@@ -78,4 +79,4 @@ def test_time_pair_alternates_blocks_on_the_same_inputs():
                                   lambda i: calls.append(('peer', i)), 5, warmup=0, block=2)
     assert calls == [('ours', 0), ('ours', 1), ('peer', 0), ('peer', 1), ('ours', 2),
                      ('ours', 3), ('peer', 2), ('peer', 3), ('ours', 4), ('peer', 4)]
-    assert result['ours']['repeats'] == result['peer']['repeats'] == 5
+    assert result['ours']['repeats'] == result['theirs']['repeats'] == 5

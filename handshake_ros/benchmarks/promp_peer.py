@@ -66,8 +66,8 @@ def time_pair(ours, peer, repeats, warmup=20, block=50):
     """Latency of ours(i) and peer(i) in microseconds, in alternating blocks of `block`
     calls (ours, then peer, on the same i), so that a busy spell of a shared machine hits
     both sides alike while each runs warm, as a benchmark of it alone would; the
-    percentiles of `core.latency.time_call`. {'ours': {p50_us, p99_us, repeats}, 'peer':
-    ..., 'speedup_p50': peer / ours, 'speedup_p99': ...}.
+    percentiles of `core.latency.time_call`. {'ours': {p50_us, p99_us, repeats}, 'theirs':
+    ..., 'speedup_p50': theirs / ours, 'speedup_p99': ...}.
 
     Alternating single calls instead would time each side with the other's data in the
     caches: that slowed ours by ~40 % and theirs by ~15 % here, a cost of the benchmark
@@ -86,9 +86,9 @@ def time_pair(ours, peer, repeats, warmup=20, block=50):
                 start = clock()
                 call(index)
                 row[index] = clock() - start
-    result = {'ours': _percentiles(samples[0]), 'peer': _percentiles(samples[1])}
+    result = {'ours': _percentiles(samples[0]), 'theirs': _percentiles(samples[1])}
     for stat in ('p50_us', 'p99_us'):
-        result[f'speedup_{stat[:3]}'] = round(result['peer'][stat] / result['ours'][stat], 2)
+        result[f'speedup_{stat[:3]}'] = round(result['theirs'][stat] / result['ours'][stat], 2)
     return result
 
 
@@ -105,11 +105,13 @@ def _task(seed):
 
 
 def benchmark_promp_peer(repeats=2000, fit_repeats=5, seed=0):
-    """Both libraries on the task above: {'peer', 'task', 'cases': {case: time_pair(...)},
+    """Both libraries on the task above: {'peer', 'task' (in words), 'settings',
+    'operations': {name: time_pair(...)}, 'conditioning_speedup_p50' (that of 'condition'),
     'agreement'}, or {'skipped': reason} without movement_primitives.
 
-    Cases: 'fit_200x40' (fit_repeats times: theirs takes about a second), 'mean_trajectory_100',
-    'condition' (one via-point, one variance for all DoFs: the controller's current state),
+    Operations: 'fit_200x40' (fit_repeats times: theirs takes about a second),
+    'mean_trajectory_100', 'condition' (one via-point, one variance for all DoFs: the
+    controller's current state),
     'condition_full_cov' (one via-point, a full (D, D) covariance: an IK solution's) and
     'condition_two_via_points' (both at once, as the controller conditions every frame;
     theirs one after the other, which is how its via_points does it).
@@ -156,7 +158,7 @@ def benchmark_promp_peer(repeats=2000, fit_repeats=5, seed=0):
         model.imitate(np.tile(times, (DEMOS, 1)), np.stack(demos))
         return model
 
-    cases = {
+    operations = {
         'fit_200x40': time_pair(ours_fit, peer_fit, fit_repeats, warmup=1, block=1),
         'mean_trajectory_100': time_pair(lambda _: promp.mean_trajectory(100),
                                          lambda _: peer.mean_trajectory(grid), repeats),
@@ -171,10 +173,14 @@ def benchmark_promp_peer(repeats=2000, fit_repeats=5, seed=0):
     agreement['fit_mean_trajectory_max_abs'] = float(np.abs(
         ours_fit(0).mean_trajectory(STEPS) - peer_fit(0).mean_trajectory(times)).max())
     return {'peer': f'{PEER} {metadata.version("movement-primitives")}',
-            'task': {'dof': DOF, 'demos': DEMOS, 'steps': STEPS, 'basis_count': BASIS_COUNT,
-                     'basis_width': PEER_WIDTH, 'observation_variance': OBSERVATION_VARIANCE,
-                     'observations': _OBSERVATIONS},
-            'cases': cases, 'agreement': agreement}
+            'task': f'{DOF} DoF, {DEMOS} demos x {STEPS} steps, {BASIS_COUNT} RBFs per DoF',
+            'settings': {'dof': DOF, 'demos': DEMOS, 'steps': STEPS, 'basis_count': BASIS_COUNT,
+                         'basis_width': PEER_WIDTH,
+                         'observation_variance': OBSERVATION_VARIANCE,
+                         'observations': _OBSERVATIONS},
+            'operations': operations,
+            'conditioning_speedup_p50': operations['condition']['speedup_p50'],
+            'agreement': agreement}
 
 
 def _agreement(promp, peer, ours_condition, peer_condition, ours_two, peer_two,
@@ -201,8 +207,8 @@ def _table(report):
     lines = [f'ProMP: ours vs {report["peer"]} (microseconds; speed-up = theirs / ours)',
              f'{"case":26s} {"ours p50":>9s} {"p99":>9s} {"theirs p50":>11s} {"p99":>9s} '
              f'{"x p50":>7s} {"x p99":>7s}']
-    for name, case in report['cases'].items():
-        ours, peer = case['ours'], case['peer']
+    for name, case in report['operations'].items():
+        ours, peer = case['ours'], case['theirs']
         lines.append(f'{name:26s} {ours["p50_us"]:9.1f} {ours["p99_us"]:9.1f} '
                      f'{peer["p50_us"]:11.1f} {peer["p99_us"]:9.1f} '
                      f'{case["speedup_p50"]:7.2f} {case["speedup_p99"]:7.2f}')

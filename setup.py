@@ -63,8 +63,11 @@ setup(
         # Training (`handshake train`) and the benchmarks' torch reference; the nodes,
         # demo, replay and evaluate run the LSTM in numpy.
         'train': ['torch>=2.2'],
+        # The bench's ProMP peer (benchmarks/promp_peer.py; skipped where absent).
+        'bench': ['movement-primitives==0.9.1'],
         'test': [
             'torch>=2.2',
+            'movement-primitives==0.9.1',   # benchmarks/promp_peer.py and its test
             'pytest>=8',
             'hypothesis>=6.100',
             'flake8>=7',

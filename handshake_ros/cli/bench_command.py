@@ -202,6 +202,7 @@ def run(args):
                                                    benchmark_pipeline, single_threaded,
                                                    skeleton_episodes, STAGES,
                                                    synthetic_recordings)
+    from handshake_ros.benchmarks.promp_peer import benchmark_promp_peer
     from handshake_ros.core.promp import ProMP
     from handshake_ros.evaluation.replay_memory import replay_memory
     from handshake_ros.learning.hand_predictor import load_predictor
@@ -214,7 +215,7 @@ def run(args):
     model_dir = folder if args.models else None
     profile = load_profile(ROBOT)
     seconds = {}
-    sections = ['pipeline', 'graph', 'graph_no_cdr', 'per_call'] \
+    sections = ['pipeline', 'graph', 'graph_no_cdr', 'per_call', 'promp_peer'] \
         + (['memory'] if args.replay_frames else []) + (['training'] if args.training else [])
     bar = progress_bar(total=len(sections), desc='bench', unit='section')
 
@@ -241,6 +242,8 @@ def run(args):
         nodes_only = timed('graph_no_cdr', benchmark_graph, recordings[0], profile,
                            args.frames, model_dir=model_dir, wire=False)
         micro, ik = timed('per_call', _micro_stages, model, folder, args.frames)
+        # The same ProMP task in movement_primitives, in this run (skipped without it).
+        peer = timed('promp_peer', benchmark_promp_peer, repeats=args.frames, fit_repeats=3)
         recording_names = [p.name for p in recordings]
     training = timed('training', training_time, args.training_data) if args.training else None
     bar.close()
@@ -288,6 +291,7 @@ def run(args):
         'ik_mean_iterations': ik['ik_mean_iterations'],
         'ik_p99_iterations': ik['ik_p99_iterations'],
         'section_seconds': seconds,
+        'promp_peer': peer,
     }
     result['goals'] = goals(result)
     _report(result)
@@ -358,6 +362,14 @@ def _report(result):
     print(f'task-space IK (Pepper, {result["ik_mean_iterations"]} iterations per solve, '
           f'p99 {result["ik_p99_iterations"]:.0f}) vs the earlier L-BFGS-B: '
           f'{result["speedup_ik_vs_lbfgsb_p50"]}x faster at p50')
+    peer = result['promp_peer']
+    if 'skipped' in peer:
+        print(f'ProMP against movement_primitives: skipped ({peer["skipped"]})')
+    else:
+        print(f'ProMP against movement_primitives ({peer["task"]}), p50 us ours / theirs: '
+              + ', '.join(f'{name} {entry["ours"]["p50_us"]:.1f} / '
+                          f'{entry["theirs"]["p50_us"]:.1f}'
+                          for name, entry in peer['operations'].items()))
     print('goals:')
     width = max(len(row['goal']) for row in result['goals'])
     for row in result['goals']:

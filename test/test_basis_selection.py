@@ -1,6 +1,7 @@
 import numpy as np
 
-from handshake_ros.core.promp import BASIS_PRESETS, ProMP
+from handshake_ros.core.promp import ProMP
+from handshake_ros.core.rbf_basis import BASIS_PRESETS
 from handshake_ros.learning.basis_selection import compare_bases, held_out_log_likelihood
 
 

@@ -3,7 +3,8 @@ errors beside its baselines."""
 import numpy as np
 import pytest
 
-from handshake_ros.core.promp import BASIS_PRESETS, ProMP
+from handshake_ros.core.promp import ProMP
+from handshake_ros.core.rbf_basis import BASIS_PRESETS
 from handshake_ros.learning.held_out_checks import band_share, predictor_errors
 from handshake_ros.learning.partner_sequences import PartnerSequence
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from handshake_ros.benchmarks.promp import benchmark_promp, synthetic_demos
-from handshake_ros.core.promp import (basis_from_name, BASIS_PRESETS, fit_weights,
-                                      OBSERVATION_FLOOR, ProMP, RbfBasis, reconstruction_rmse,
-                                      resample)
+from handshake_ros.core.promp import (fit_weights, OBSERVATION_FLOOR, ProMP,
+                                      reconstruction_rmse, resample)
+from handshake_ros.core.rbf_basis import basis_from_name, BASIS_PRESETS, RbfBasis
 
 K8 = BASIS_PRESETS['k8']
 

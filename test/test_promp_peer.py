@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from handshake_ros.benchmarks import promp_peer
-from handshake_ros.core.promp import RbfBasis
+from handshake_ros.core.rbf_basis import RbfBasis
 
 CASES = {'fit_200x40', 'mean_trajectory_100', 'condition', 'condition_full_cov',
          'condition_two_via_points'}

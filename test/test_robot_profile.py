@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 import yaml
 
-from handshake_ros.core.promp import BASIS_PRESETS, ProMP
+from handshake_ros.core.promp import ProMP
+from handshake_ros.core.rbf_basis import BASIS_PRESETS
 from handshake_ros.robots.robot_profile import (available_profiles, load_profile,
                                                 ProfileError)
 

@@ -10,7 +10,8 @@ import numpy as np
 
 from handshake_ros.core.latency import time_call
 from handshake_ros.core.min_jerk import min_jerk
-from handshake_ros.core.promp import BASIS_PRESETS, ProMP
+from handshake_ros.core.promp import ProMP
+from handshake_ros.core.rbf_basis import BASIS_PRESETS
 
 
 def synthetic_demos(rng, count=200, dof=4, frames=(30, 50)):

@@ -25,7 +25,8 @@ import time
 import numpy as np
 
 from handshake_ros.benchmarks.promp import synthetic_demos
-from handshake_ros.core.promp import OBSERVATION_FLOOR, ProMP, RbfBasis
+from handshake_ros.core.promp import OBSERVATION_FLOOR, ProMP
+from handshake_ros.core.rbf_basis import RbfBasis
 
 PEER = 'movement_primitives'
 PEER_REQUIREMENT = 'movement-primitives==0.9.1'

@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 
 from handshake_ros.core.atomic_files import staged_files
-from handshake_ros.core.promp import BASIS_PRESETS
+from handshake_ros.core.rbf_basis import BASIS_PRESETS
 from handshake_ros.learning.arm_demos import ANGLE_NAMES, PEOPLE
 from handshake_ros.learning.hand_predictor import FEATURES
 from handshake_ros.learning.predictor_training import TrainingSettings

@@ -22,6 +22,8 @@ import zipfile
 import numpy as np
 from scipy.linalg import blas, cho_factor, cho_solve, lapack
 
+from handshake_ros.core.rbf_basis import positive_number, RbfBasis, read_only
+
 FILE_FORMAT = 'handshake_promp'
 FILE_VERSION = 1
 
@@ -38,22 +40,6 @@ _AFFINE_JITTER = 1e-10
 _FIT_METHODS = ('ridge', 'jerk')
 
 
-def _frozen(array):
-    array.setflags(write=False)   # a third of the cost of `array.flags.writeable = False`
-    return array
-
-
-def _phases(phase):
-    """Phase as a finite 1-D float array clipped to [0, 1]."""
-    z = np.asarray(phase, dtype=float)
-    if z.ndim > 1:
-        raise ValueError(f'phase must be a scalar or 1-D, got shape {z.shape}')
-    z = z.reshape(-1)
-    if not np.isfinite(z).all():
-        raise ValueError('phase must be finite')
-    return np.minimum(np.maximum(z, 0.0), 1.0)
-
-
 def _steps(steps):
     try:
         steps = operator.index(steps)
@@ -62,14 +48,6 @@ def _steps(steps):
     if steps < 2:
         raise ValueError(f'steps must be >= 2, got {steps}')
     return steps
-
-
-def _positive(value, name, allow_zero=False):
-    value = float(value)
-    if not math.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
-        bound = '>= 0' if allow_zero else '> 0'
-        raise ValueError(f'{name} must be finite and {bound}, got {value}')
-    return value
 
 
 def _regularised(cov, amount):
@@ -124,127 +102,15 @@ class PosteriorMean:
         return mean[0] if np.ndim(phase) == 0 else mean
 
 
-@dataclass(frozen=True)
-class RbfBasis:
-    """Gaussian RBFs exp(-(z - c)^2 / (2 width)) with centres equally spaced on [0, 1].
-
-    `width` is a variance in phase units (the paper's "scale"). Normalising by the sum over
-    the bases makes the rows a partition of unity, so constants are represented exactly even
-    with the paper's narrow, barely overlapping kernels.
-    """
-
-    count: int
-    width: float
-    normalized: bool = True
-
-    def __post_init__(self):
-        try:
-            count = operator.index(self.count)
-        except TypeError:
-            raise ValueError(f'basis count must be an integer, got {self.count!r}') from None
-        if count < 1:
-            raise ValueError(f'basis count must be >= 1, got {count}')
-        # Canonical types keep equality and hashing (used as a cache key) consistent.
-        object.__setattr__(self, 'count', count)
-        object.__setattr__(self, 'width', _positive(self.width, 'basis width'))
-        object.__setattr__(self, 'normalized', bool(self.normalized))
-        centres = np.linspace(0.0, 1.0, count) if count > 1 else np.array([0.5])
-        object.__setattr__(self, '_centres', _frozen(centres))
-        object.__setattr__(self, '_centre_list', tuple(centres.tolist()))
-        # The ends of the phase, computed once: every frame conditions the goal at phase 1,
-        # and phases saturate there.
-        object.__setattr__(self, '_end_rows', {})
-        object.__setattr__(self, '_end_rows', {end: tuple(self._row_values(end))
-                                               for end in (0.0, 1.0)})
-
-    def __call__(self, phase):
-        """(N, K) basis values; phase (scalar or (N,)) is clipped to [0, 1]."""
-        return self._rows(_phases(phase))
-
-    def third_derivative(self, phase):
-        """(N, K) analytic d^3 phi / dz^3 at the clipped phase.
-
-        For a Gaussian g with u = (z - c) / width: g' = -u g, g'' = (u^2 - 1/width) g,
-        g''' = (3/width - u^2) u g. The normalised phi = g / s (s = sum of g) follows from
-        Leibniz' rule on g = phi s, solved order by order.
-        """
-        z = _phases(phase)
-        inv_width = 1.0 / self.width
-        u = (z[:, None] - self._centres) * inv_width
-        g0 = self._gaussians(z)
-        g3 = (3.0 * inv_width - u * u) * u * g0
-        if not self.normalized:
-            return g3
-        g1 = -u * g0
-        g2 = (u * u - inv_width) * g0
-        s0, s1, s2, s3 = (g.sum(axis=1, keepdims=True) for g in (g0, g1, g2, g3))
-        p0 = g0 / s0
-        p1 = (g1 - p0 * s1) / s0
-        p2 = (g2 - 2.0 * p1 * s1 - p0 * s2) / s0
-        return (g3 - 3.0 * p2 * s1 - 3.0 * p1 * s2 - p0 * s3) / s0
-
-    def _row(self, z):
-        """(K,) basis at one clipped phase (a float)."""
-        return np.array(self._row_values(z))
-
-    def _row_values(self, z):
-        """The K basis values at one clipped phase (a float) as a sequence: plain math beats
-        numpy's call overhead at this size."""
-        row = self._end_rows.get(z)
-        if row is not None:
-            return row
-        coef = -0.5 / self.width
-        if not self.normalized:
-            return [math.exp(coef * (z - c) ** 2) for c in self._centre_list]
-        squares = [(z - c) * (z - c) for c in self._centre_list]
-        nearest = min(squares)
-        values = [math.exp(coef * (square - nearest)) for square in squares]
-        total = sum(values)
-        return [value / total for value in values]
-
-    def _rows(self, z):
-        gauss = self._gaussians(z)
-        if self.normalized:
-            gauss /= gauss.sum(axis=1, keepdims=True)
-        return gauss
-
-    def _gaussians(self, z):
-        exponent = (z[:, None] - self._centres) ** 2 * (-0.5 / self.width)
-        if self.normalized:
-            # A common factor per row cancels in the normalisation; removing it keeps phases
-            # far from every centre from underflowing to 0 / 0.
-            exponent -= exponent.max(axis=1, keepdims=True)
-        return np.exp(exponent)
-
-
-# 'paper' is the paper's setting (Sec. IV-A: 3 RBFs, scale 0.01). The others use
-# width = (spacing / 1.5)^2 rounded to one significant digit, spacing = 1 / (K - 1):
-# neighbouring Gaussians cross at ~0.75 of their peak, so the normalised basis is smooth.
 #: Weight of the jerk penalty: on noisy synthetic reaches (0.03 rad) the error against the
 #: true curve was lowest near 1e-7 for every basis size; 1e-6 already oversmooths.
 DEFAULT_JERK = 1e-7
-
-BASIS_PRESETS = {
-    'paper': RbfBasis(3, 0.01),
-    'k5': RbfBasis(5, 0.03),
-    'k8': RbfBasis(8, 0.009),
-    'k12': RbfBasis(12, 0.004),
-}
-
-
-def basis_from_name(name):
-    """Preset basis by name (see BASIS_PRESETS)."""
-    try:
-        return BASIS_PRESETS[name]
-    except (KeyError, TypeError):
-        known = ', '.join(sorted(BASIS_PRESETS))
-        raise ValueError(f'unknown basis {name!r}; known: {known}') from None
 
 
 @functools.lru_cache(maxsize=64)
 def _grid_basis(basis, steps):
     """Read-only (steps, K) basis on linspace(0, 1, steps); cached, it is on every hot path."""
-    return _frozen(basis(np.linspace(0.0, 1.0, _steps(steps))))
+    return read_only(basis(np.linspace(0.0, 1.0, _steps(steps))))
 
 
 @functools.lru_cache(maxsize=32)
@@ -266,7 +132,7 @@ def _projection(basis, steps, method, ridge, jerk):
     except np.linalg.LinAlgError:
         raise ValueError(f'normal equations of {basis} on {steps} steps are singular; '
                          'increase ridge or steps') from None
-    return phi, _frozen(cho_solve(factor, phi.T))
+    return phi, read_only(cho_solve(factor, phi.T))
 
 
 def _stack_demos(demos):
@@ -331,8 +197,8 @@ def fit_weights(demos, basis, steps=100, method='ridge', ridge=1e-10, jerk=DEFAU
     if method not in _FIT_METHODS:
         raise ValueError(f'unknown fit method {method!r}; known: {", ".join(_FIT_METHODS)}')
     steps = _steps(steps)
-    ridge = _positive(ridge, 'ridge', allow_zero=True)
-    jerk = _positive(jerk, 'jerk', allow_zero=True) if method == 'jerk' else 0.0
+    ridge = positive_number(ridge, 'ridge', allow_zero=True)
+    jerk = positive_number(jerk, 'jerk', allow_zero=True) if method == 'jerk' else 0.0
     flat, lengths = _stack_demos(demos)
     grid = _resample_stack(flat, lengths, steps)
     phi, projection = _projection(basis, steps, method, ridge, jerk)
@@ -438,7 +304,7 @@ class ProMP:
             array = 0.5 * (array + array.T)
             if not _is_pd(array):
                 raise ValueError(f'{name} is not positive definite')
-        object.__setattr__(self, name, _frozen(array))
+        object.__setattr__(self, name, read_only(array))
         return array
 
     @property
@@ -456,8 +322,8 @@ class ProMP:
         squared grid residual per DoF, floored at min_noise; being a plain mean, it is biased
         low by about K / steps. offset is zero: the weights carry the level of the data.
         """
-        shrinkage = _positive(shrinkage, 'shrinkage')
-        min_noise = _positive(min_noise, 'min_noise')
+        shrinkage = positive_number(shrinkage, 'shrinkage')
+        min_noise = positive_number(min_noise, 'min_noise')
         weights, residuals = fit_weights(demos, basis, steps, method, ridge, jerk)
         dof = residuals.shape[2]
         if weights.shape[0] > 1:
@@ -590,7 +456,7 @@ class ProMP:
         Computed once per ProMP: a controller conditions the same prior every frame."""
         dof, count = self.dof, self.basis.count
         cov = self.cov_w.reshape(dof, count, dof * count).transpose(1, 0, 2).reshape(count, -1)
-        return _frozen(np.concatenate([cov, self.mean_w.reshape(dof, count).T], axis=1))
+        return read_only(np.concatenate([cov, self.mean_w.reshape(dof, count).T], axis=1))
 
     def _innovation(self, phi, values, blocks):
         """H C (m D, dim), S = H C H^T + R (m D, m D) and the residual y - offset - H mu
@@ -668,7 +534,7 @@ class ProMP:
         mean = np.dot(residual, solved)
         mean += self.mean_w
         new.__dict__.update(basis=self.basis, noise=self.noise, offset=self.offset,
-                            dof_names=self.dof_names, mean_w=_frozen(mean), cov_w=_frozen(cov))
+                            dof_names=self.dof_names, mean_w=read_only(mean), cov_w=read_only(cov))
         return new
 
     def affine(self, scale, shift, dof_names=None):

@@ -12,8 +12,8 @@ reaching, and no finer.
 import numpy as np
 from scipy.linalg import cho_factor, cho_solve
 
-from handshake_ros.core.promp import (basis_from_name, BASIS_PRESETS, ProMP,
-                                      reconstruction_rmse, resample)
+from handshake_ros.core.promp import ProMP, reconstruction_rmse, resample
+from handshake_ros.core.rbf_basis import basis_from_name, BASIS_PRESETS
 
 STEPS = 100
 

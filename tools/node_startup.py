@@ -30,8 +30,11 @@ LAUNCHED = ('skeleton_replay', 'skeleton_ingest', 'hand_predictor', 'promp_condi
 
 
 def _parameters(name, recording):
-    return {'input': recording, 'wait_for_subscribers': 0} \
-        if name == 'skeleton_replay' else None
+    if name == 'skeleton_replay':
+        return {'input': recording, 'wait_for_subscribers': 0}
+    if name == 'pepper_bridge':     # its default mode needs naoqi_bridge_msgs (no wheel)
+        return {'mode': 'joint_trajectory'}
+    return None
 
 
 def start_together(names, recording):

@@ -10,7 +10,6 @@ from pathlib import Path
 
 from handshake_ros.core.messages import CameraBodies
 from handshake_ros.core.throttled_log import DropCounter
-from handshake_ros.dataset.build import skeleton_files
 from handshake_ros.nodes import topics
 from handshake_ros.ntu.camera_frames import NTU_CAMERA_FRAME, ntu_camera_frames
 from handshake_ros.ntu.file_names import SKELETON_SUFFIX
@@ -40,7 +39,11 @@ def recorded_frames(path, gap_s=2.0, bag_topic='', frame_id=NTU_CAMERA_FRAME,
             start = stamp if start is None else start
             yield stamp - start, value
         return
-    files = [path] if path.suffix == SKELETON_SUFFIX else skeleton_files(path)
+    if path.suffix == SKELETON_SUFFIX:
+        files = [path]
+    else:       # the dataset builder imports scipy (a second of the node's start)
+        from handshake_ros.dataset.build import skeleton_files
+        files = skeleton_files(path)
     offset = 0.0
     for file in files:
         last = 0.0

@@ -186,3 +186,25 @@ def test_a_lagging_arm_is_planned_from_its_commands_and_a_held_one_from_where_it
     assert np.all(np.abs(np.diff(held, axis=0)) <= step)
     gap = np.abs(held - held_states).max(axis=1)
     assert gap[-1] < ControllerSettings().command_tracking_tolerance + 0.05
+
+
+def test_the_commanded_posture_now_is_np_interp_of_the_last_command_on_every_joint():
+    """The vectorised interpolation gives np.interp's numbers exactly (knots included)."""
+    from types import SimpleNamespace
+
+    from handshake_ros.control.reaching_controller import _ControllerBase
+    rng = np.random.default_rng(0)
+    period = 1 / 30
+    for _ in range(300):
+        times = rng.uniform(0, 10) + period * np.arange(1, 6)
+        last = SimpleNamespace(times=times, start=rng.normal(size=4),
+                               horizon=rng.normal(size=(5, 4)))
+        controller = SimpleNamespace(_last_command=last, settings=SimpleNamespace(
+            command_tracking_tolerance=0.35, frame_period=period))
+        knots = np.concatenate([[times[0] - period], times])
+        points = np.vstack([last.start[None], last.horizon])
+        for time in [*knots, *rng.uniform(knots[0], knots[-1], 5)]:
+            expected = [np.interp(time, knots, points[:, j]) for j in range(4)]
+            assert np.array_equal(_ControllerBase._commanded_now(controller, time), expected)
+        assert _ControllerBase._commanded_now(controller, knots[-1] + 1e-9) is None
+        assert _ControllerBase._commanded_now(controller, knots[0] - 1e-9) is None

@@ -63,18 +63,21 @@ def progress_phase(start, current, final):
     length = float(np.linalg.norm(way))
     if length < 1e-3:
         return 0.0
-    covered = float(np.clip((np.asarray(current, float) - start) @ way / length ** 2, 0, 1))
+    covered = min(max(float((np.asarray(current, float) - start) @ way) / length ** 2, 0.0),
+                  1.0)
     return float(np.interp(covered, _MIN_JERK_GRID, _GRID))
 
 
 def _clamped_horizon(plan, current, profile, period):
     """Clamp a planned horizon (H, n) to the joint limits and velocity limits."""
     step = profile.max_velocity * period
+    lower, upper = profile.lower, profile.upper
     out = np.empty_like(plan)
-    previous = np.clip(current, profile.lower, profile.upper)
+    # np.minimum(np.maximum(...)) is np.clip without its wrapper (a few us a call here).
+    previous = np.minimum(np.maximum(current, lower), upper)
     for k, point in enumerate(plan):
-        point = np.clip(point, previous - step, previous + step)
-        previous = out[k] = np.clip(point, profile.lower, profile.upper)
+        point = np.minimum(np.maximum(point, previous - step), previous + step)
+        previous = out[k] = np.minimum(np.maximum(point, lower), upper)
     return out
 
 
@@ -107,12 +110,18 @@ class _ControllerBase:
         last = self._last_command
         if last is None or self.settings.command_tracking_tolerance <= 0.0:
             return None
-        times = np.concatenate([[last.times[0] - self.settings.frame_period], last.times])
-        if not times[0] <= time <= times[-1]:
+        first = last.times[0] - self.settings.frame_period
+        if not first <= time <= last.times[-1]:
             return None
-        points = np.vstack([last.start[None], last.horizon])
-        return np.array([np.interp(time, times, points[:, j])
-                         for j in range(points.shape[1])])
+        # np.interp's arithmetic on every joint at once: the start, then the horizon.
+        k = int(np.searchsorted(last.times, time, side='right'))   # segment k: k-1 -> k
+        if k == len(last.times):
+            return last.horizon[-1].copy()
+        t0, before = (first, last.start) if k == 0 else (last.times[k - 1], last.horizon[k - 1])
+        if time == t0:
+            return np.array(before, dtype=float)
+        slope = (last.horizon[k] - before) / (last.times[k] - t0)
+        return slope * (time - t0) + before
 
     def _reference(self, time, measured):
         """Where the plan starts: the commanded posture while the measured arm keeps up

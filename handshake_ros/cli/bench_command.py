@@ -23,7 +23,7 @@ GOAL_TOTAL_P99_US = 1000.0
 GOAL_SPEEDUP = 10.0
 #: (goal text, stage, statistic, bound): a stage's p50 or p99 at most `bound` us.
 STAGE_GOALS = (
-    ('whole step (bare controller) p99 <= 1 ms', 'total_reaching', 'p99_us', 1000.0),
+    ('whole step (bare controller, every frame) p99 <= 1 ms', 'total', 'p99_us', 1000.0),
     ('in-process graph step, CDR included, p99 <= 2 ms', 'graph_step', 'p99_us', 2000.0),
     ('skeleton_ingest p50 <= 150 us (CDR included)', 'graph_skeleton_ingest', 'p50_us', 150.0),
     ("skeleton_ingest p50 <= 150 us (the node's own work)", 'graph_skeleton_ingest_no_cdr',
@@ -301,7 +301,7 @@ def run(args):
 
 def goals(result):
     """The issue's goals against this run: [{goal, measured, met}]."""
-    stages, rows = result['stages'], []
+    stages, rows = {**result['stages'], 'total': result['total']}, []
     for text, stage, statistic, bound in STAGE_GOALS:
         if stage in stages:
             value = stages[stage][statistic]

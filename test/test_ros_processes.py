@@ -150,8 +150,11 @@ def start_graph(robot, bridge, recording, **bridge_parameters):
     graph.start('skeleton_ingest', robot=robot, responder_recording=str(recording))
     graph.start('hand_predictor', robot=robot)
     graph.start('promp_conditioner', robot=robot)
-    for topic in (topics.ARM_COMMAND, topics.JOINT_STATES, topics.SKELETON):
-        graph.probe.listen(topic, RELIABLE if topic.qos == 'reliable'
+    # Reliable, as RViz and robot_state_publisher subscribe by default: a stream is
+    # offered reliable (port.QOS_STREAM) so that they hear it.
+    for topic in (topics.ARM_COMMAND, topics.JOINT_STATES, topics.SKELETON, topics.PREDICTION,
+                  topics.TARGET):
+        graph.probe.listen(topic, RELIABLE if topic.qos in ('reliable', 'stream')
                            else qos_profile_sensor_data)
     return graph
 
@@ -180,6 +183,11 @@ def elenoide(recording):
     graph.wait_ready()
     yield graph
     graph.close()
+
+
+def test_streams_reach_a_reliable_subscriber_as_rviz_makes(pepper):
+    for topic in (topics.SKELETON, topics.PREDICTION, topics.TARGET, topics.JOINT_STATES):
+        assert topic.qos == 'stream' and values(pepper, topic.name), topic.name
 
 
 def values(graph, topic_name):

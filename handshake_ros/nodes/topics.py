@@ -2,7 +2,7 @@
 launch files, recording and docs. Camera input topics are node parameters."""
 from handshake_ros.core.messages import (ArmTrajectory, CameraBodies, HandPoint,
                                          JointAngles, JointStates, Skeleton)
-from handshake_ros.runtimes.port import QOS_RELIABLE, QOS_SENSOR, Topic
+from handshake_ros.runtimes.port import QOS_RELIABLE, QOS_SENSOR, QOS_STREAM, Topic
 
 POSE_ARRAY = 'geometry_msgs/msg/PoseArray'
 MARKER_ARRAY = 'visualization_msgs/msg/MarkerArray'
@@ -12,12 +12,12 @@ JOINT_TRAJECTORY = 'trajectory_msgs/msg/JointTrajectory'
 JOINT_ANGLES_WITH_SPEED = 'naoqi_bridge_msgs/msg/JointAnglesWithSpeed'
 
 #: The partner's 15 upper-body joints in the robot base frame (UPPER_BODY_JOINTS order).
-SKELETON = Topic('/handshake/skeleton', Skeleton, POSE_ARRAY, QOS_SENSOR)
-SKELETON_MARKERS = Topic('/handshake/skeleton_markers', Skeleton, MARKER_ARRAY, QOS_SENSOR)
-PREDICTION = Topic('/handshake/prediction', HandPoint, POINT_STAMPED, QOS_SENSOR)
-TARGET = Topic('/handshake/target', HandPoint, POINT_STAMPED, QOS_SENSOR)
+SKELETON = Topic('/handshake/skeleton', Skeleton, POSE_ARRAY, QOS_STREAM)
+SKELETON_MARKERS = Topic('/handshake/skeleton_markers', Skeleton, MARKER_ARRAY, QOS_STREAM)
+PREDICTION = Topic('/handshake/prediction', HandPoint, POINT_STAMPED, QOS_STREAM)
+TARGET = Topic('/handshake/target', HandPoint, POINT_STAMPED, QOS_STREAM)
 ARM_COMMAND = Topic('/handshake/arm_command', ArmTrajectory, JOINT_TRAJECTORY, QOS_RELIABLE)
-JOINT_STATES = Topic('/joint_states', JointStates, JOINT_STATE, QOS_SENSOR)
+JOINT_STATES = Topic('/joint_states', JointStates, JOINT_STATE, QOS_STREAM)
 NAOQI_JOINT_ANGLES = Topic('/joint_angles', JointAngles, JOINT_ANGLES_WITH_SPEED,
                            QOS_RELIABLE)
 

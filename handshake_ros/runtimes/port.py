@@ -21,7 +21,11 @@ import math
 
 QOS_SENSOR = 'sensor'       # best effort, depth 5 (rclpy qos_profile_sensor_data)
 QOS_RELIABLE = 'reliable'   # reliable, depth 10
-QOS_KINDS = (QOS_SENSOR, QOS_RELIABLE)
+#: A stream others look at: offered reliable, depth 5 (RViz's and robot_state_publisher's
+#: default subscriptions are reliable and match no best-effort writer), heard best
+#: effort (a node never waits for a lost sample).
+QOS_STREAM = 'stream'
+QOS_KINDS = (QOS_SENSOR, QOS_RELIABLE, QOS_STREAM)
 
 
 class ParameterError(ValueError):

@@ -22,7 +22,7 @@ from rclpy.qos import HistoryPolicy, qos_profile_sensor_data, QoSProfile, Reliab
 import rclpy.time
 
 from handshake_ros.nodes.registry import node_class
-from handshake_ros.runtimes.port import ParameterError, QOS_RELIABLE, QOS_SENSOR
+from handshake_ros.runtimes.port import ParameterError, QOS_RELIABLE, QOS_SENSOR, QOS_STREAM
 from handshake_ros.wire.backend import RclpyBackend
 from handshake_ros.wire.converters import can_decode, decode, encode
 from handshake_ros.wire.errors import WireError
@@ -31,7 +31,12 @@ QOS_PROFILES = {
     QOS_SENSOR: qos_profile_sensor_data,     # best effort, keep last 5
     QOS_RELIABLE: QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                              reliability=ReliabilityPolicy.RELIABLE),
+    QOS_STREAM: qos_profile_sensor_data,     # what a node hears a stream with
 }
+#: What a publisher offers, where it differs from what a subscriber asks for.
+OFFERED_PROFILES = {**QOS_PROFILES,
+                    QOS_STREAM: QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
+                                           reliability=ReliabilityPolicy.RELIABLE)}
 PARAMETER_TYPES = {
     bool: Parameter.Type.BOOL,
     int: Parameter.Type.INTEGER,
@@ -155,7 +160,7 @@ class RosPort:
         """publish(value): encodes a domain value with the wire layer and publishes it."""
         with self._topic_name_check(topic):
             publisher = self._node.create_publisher(
-                self._message_class(topic), topic.name, QOS_PROFILES[topic.qos])
+                self._message_class(topic), topic.name, OFFERED_PROFILES[topic.qos])
         self._publishers[topic.name] = publisher
         backend = self._backend
 

@@ -17,7 +17,7 @@ from rosbags.serde import SerdeError
 
 from handshake_ros.core.messages import CameraBodies
 from handshake_ros.nodes.topics import GRAPH_TOPICS, NAOQI_JOINT_ANGLES, POSE_ARRAY
-from handshake_ros.runtimes.port import QOS_RELIABLE, QOS_SENSOR, Topic
+from handshake_ros.runtimes.port import QOS_RELIABLE, QOS_SENSOR, QOS_STREAM, Topic
 from handshake_ros.wire.backend import to_nanoseconds
 from handshake_ros.wire.cdr import from_cdr, to_cdr
 from handshake_ros.wire.converters import can_decode, DEFAULT_DOMAIN
@@ -34,7 +34,8 @@ OFFERED_QOS = {
     kind: Qos(QosHistory.KEEP_LAST, depth, reliability, QosDurability.VOLATILE, _ZERO, _ZERO,
               QosLiveliness.AUTOMATIC, _ZERO, False)
     for kind, depth, reliability in ((QOS_SENSOR, 5, QosReliability.BEST_EFFORT),
-                                     (QOS_RELIABLE, 10, QosReliability.RELIABLE))
+                                     (QOS_RELIABLE, 10, QosReliability.RELIABLE),
+                                     (QOS_STREAM, 5, QosReliability.RELIABLE))
 }
 
 #: Topics a bag without a topic list is read with: the graph's own, by name.

@@ -15,6 +15,7 @@ from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
 from handshake_ros.nodes.topics import GRAPH_TOPICS
+from handshake_ros.runtimes.parameters_file import load_parameters_file, parameters_for
 
 PACKAGE = 'handshake_ros'
 #: The console script run for each choice of the `bridge` argument.
@@ -105,9 +106,18 @@ def graph(context):
     if argument['recording']:
         actions.append(ExecuteProcess(
             cmd=['ros2', 'bag', 'record', '-s', 'mcap', '-o', argument['recording'],
-                 '--topics', *(topic.name for topic in GRAPH_TOPICS)],
+                 '--topics', *recorded_topics(argument['params'])],
             output='screen'))
     return actions
+
+
+def recorded_topics(params):
+    """What recording:= records: the camera topic the ingest reads (from the params
+    file), /tf_static (its pose), and the graph's own topics: a recording replays as
+    the input of `handshake replay` or `handshake dataset --bag`."""
+    ingest = parameters_for('skeleton_ingest', load_parameters_file(params))
+    camera = ingest.get('input_topic', '/skeleton/bodies')
+    return [camera, '/tf_static', *(topic.name for topic in GRAPH_TOPICS)]
 
 
 def _node(executable, params, overrides):

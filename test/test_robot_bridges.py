@@ -91,6 +91,28 @@ def test_pepper_bridge_sends_only_safe_setpoints(mode):
         assert sent[0].speed == pytest.approx(0.3) and not sent[0].relative
 
 
+@pytest.mark.parametrize('name, overrides', [('pepper_bridge', {'mode': 'joint_trajectory'}),
+                                             ('elenoide_bridge', {})])
+def test_a_bridge_can_name_the_held_joints_for_a_controller_that_owns_them(name, overrides):
+    robot = name.split('_')[0]
+    profile = load_profile(robot)
+    for send_held in (False, True):
+        graph, _, sent = _bridge_graph(name, {**overrides, 'send_held_joints': send_held})
+        _state(graph, profile, profile.rest)
+        graph.publish(topics.ARM_COMMAND, ArmTrajectory(graph.now, profile.joints,
+                                                        np.array([0.5]),
+                                                        profile.rest[None] + 0.05), 'test')
+        graph.run_for(0.1)
+        _state(graph, profile, profile.rest)
+        graph.run_for(0.2)
+        assert sent
+        expected = (*profile.joints, *profile.held) if send_held else profile.joints
+        for trajectory in sent:
+            assert tuple(trajectory.names) == expected
+            np.testing.assert_array_equal(trajectory.positions[0][len(profile.joints):],
+                                          list(profile.held.values()) if send_held else [])
+
+
 def test_pepper_bridge_refuses_a_command_for_unknown_joints():
     graph, bridge, sent = _bridge_graph('pepper_bridge', {})
     profile = load_profile('pepper')

@@ -9,7 +9,6 @@ its profile are the slow pneumatic ones.
 """
 import numpy as np
 
-from handshake_ros.core.messages import ArmTrajectory
 from handshake_ros.nodes import shared_parameters as shared
 from handshake_ros.nodes import topics
 from handshake_ros.nodes.robot_bridge import BRIDGE_PARAMETERS, RobotBridge
@@ -58,5 +57,4 @@ class ElenoideBridge(RobotBridge):
             return
         start = self.measured if self._last_sent is None else self._last_sent
         self._last_sent, self._last_sent_time = setpoint, now
-        self._publish(ArmTrajectory(now, self.profile.joints,
-                                    [self.duration(start, setpoint)], setpoint[None]))
+        self._publish(self.trajectory(now, start, setpoint))

@@ -7,7 +7,7 @@ Only the wire layer knows the naoqi message; nothing here imports it.
 """
 import numpy as np
 
-from handshake_ros.core.messages import ArmTrajectory, JointAngles
+from handshake_ros.core.messages import JointAngles
 from handshake_ros.nodes import shared_parameters as shared
 from handshake_ros.nodes import topics
 from handshake_ros.nodes.robot_bridge import BRIDGE_PARAMETERS, RobotBridge
@@ -60,6 +60,5 @@ class PepperBridge(RobotBridge):
                                       self.port.parameter('speed_fraction'), False))
         else:
             start = self.measured if self._last_sent is None else self._last_sent
-            self._publish(ArmTrajectory(now, self.profile.joints,
-                                        [self.duration(start, setpoint)], setpoint[None]))
+            self._publish(self.trajectory(now, start, setpoint))
             self._last_sent = setpoint

@@ -8,6 +8,7 @@ a bridge never moves the robot.
 import numpy as np
 
 from handshake_ros.control.command_guard import CommandGuard
+from handshake_ros.core.messages import ArmTrajectory
 from handshake_ros.core.throttled_log import DropCounter
 from handshake_ros.nodes import shared_parameters as shared
 from handshake_ros.nodes import topics
@@ -22,6 +23,10 @@ BRIDGE_PARAMETERS = (
     ParameterSpec('stale_after_s', 0.0, 'Hold the last safe posture when no command came '
                   "for this long; 0 takes the profile's bridge.stale_after_s.",
                   minimum=0.0, maximum=10.0),
+    ParameterSpec('send_held_joints', False, "Also name the profile's held joints (wrist, "
+                  'extra shoulder axes) at their held positions in every trajectory: a '
+                  'joint_trajectory_controller that owns them refuses goals without them '
+                  'unless allow_partial_joints_goal is set.'),
     shared.WARN_PERIOD,
 )
 
@@ -82,6 +87,16 @@ class RobotBridge:
             return
         self._send(setpoint, now)
         self.sent += 1
+
+    def trajectory(self, now, start, setpoint):
+        """The one-point trajectory to `setpoint`, timed from `start` within the velocity
+        limits; with `send_held_joints`, the held joints ride along at their positions."""
+        duration = [self.duration(start, setpoint)]
+        if not self.port.parameter('send_held_joints') or not self.profile.held:
+            return ArmTrajectory(now, self.profile.joints, duration, setpoint[None])
+        held = self.profile.held
+        return ArmTrajectory(now, (*self.profile.joints, *held), duration,
+                             np.concatenate([setpoint, list(held.values())])[None])
 
     def duration(self, start, end):
         """Time for a move from `start` to `end` (at least one period) within the velocity

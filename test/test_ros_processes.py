@@ -451,6 +451,24 @@ def test_a_bad_parameter_or_topic_name_stops_a_node_with_one_line():
             node.finish()
 
 
+@pytest.mark.parametrize('robot', ['g1', 'icub', 'talos', 'tiago'])
+def test_a_generated_profile_runs_the_nodes_with_robot_name(robot):
+    """`robot:=NAME` for the profiles `handshake profile` made: the nodes that load the
+    profile (URDF, kinematics, pybullet) start and stop cleanly."""
+    env = ros_environment()
+    nodes = [NodeProcess(name, env, default_parameters_file(), {'robot': robot})
+             for name in ('fake_robot', 'promp_conditioner', 'skeleton_ingest')]
+    try:
+        for node in nodes:
+            assert node.wait_ready(START_S) is not None, node.output
+        for node in nodes:
+            assert node.stop(timeout_s=5.0)[0] == 0, node.output
+            assert 'Traceback' not in node.output
+    finally:
+        for node in nodes:
+            node.finish()
+
+
 def test_sigint_stops_every_node_at_once_and_cleanly(pepper, elenoide):
     """Last: it ends both graphs. Every node still running exits 0 within 2 s, quietly."""
     running = [node for graph in (pepper, elenoide) for node in graph.nodes.values()

@@ -30,4 +30,12 @@ cp data/demo/report.json results/demo_report.json
 cp data/demo/prediction_snapshots.png results/prediction_snapshots.png
 handshake bench --json results/bench.json
 python -m handshake_ros.benchmarks.onset_detection --json results/onset_benchmark.json
+python tools/cli_startup.py --repeats 5 --json results/cli_startup.json > /dev/null
+# Real ROS (the [ros] extra): start-up and DDS latency of the nodes as processes.
+if python -c 'import rclpy' 2> /dev/null; then
+  python tools/node_startup.py --repeats 5 --json results/node_startup.json > /dev/null
+  python tools/ros_latency.py --frames 1000 --json results/ros_latency.json > /dev/null
+  python tools/ros_latency.py --frames 1000 --composed \
+    --json results/ros_latency_composed.json > /dev/null
+fi
 handshake results

@@ -4,15 +4,14 @@ new process, as a user on a robot's computer waits for it.
     python tools/cli_startup.py --repeats 5 --json results/cli_startup.json
 """
 import argparse
-import json
 import os
-from pathlib import Path
 import shutil
 import statistics
 import subprocess
 import sys
 import time
 
+from handshake_ros.benchmarks.report import write_report
 from handshake_ros.cli.main import COMMANDS
 
 GOAL_S = 1.0
@@ -55,11 +54,7 @@ def main(argv=None):
                                      'peak_rss_mb': round(max(memory), 1)}
         print(f'{label:<28} median {statistics.median(seconds):.3f} s, max '
               f'{max(seconds):.3f} s, peak RSS {max(memory):.0f} MB', file=sys.stderr)
-    result['machine'] = {'cpus': os.cpu_count(), 'load_1min': round(os.getloadavg()[0], 2)}
-    text = json.dumps(result, indent=1)
-    print(text)
-    if args.json:
-        Path(args.json).write_text(text + '\n')
+    write_report(result, args.json)
     return 0
 
 

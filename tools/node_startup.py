@@ -7,17 +7,15 @@ launch file's graph started all at once (the nodes then share the cores).
 Needs requirements-ros.txt.
 """
 import argparse
-import json
-import os
 from pathlib import Path
 import statistics
 import sys
 import tempfile
 
-from handshake_ros.dataset.build import skeleton_files
+from handshake_ros.benchmarks.pipeline import synthetic_recordings
+from handshake_ros.benchmarks.report import write_report
 from handshake_ros.runtimes.node_processes import NodeProcess, ros_environment
 from handshake_ros.runtimes.parameters_file import default_parameters_file
-from handshake_ros.synth.corpus import SynthSettings, write_corpus
 
 NODES = ('skeleton_replay', 'skeleton_ingest', 'hand_predictor', 'promp_conditioner',
          'fake_robot', 'pepper_bridge', 'elenoide_bridge')
@@ -67,8 +65,7 @@ def main(argv=None):
     parser.add_argument('--json', help='write the figures here')
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as folder:
-        write_corpus(Path(folder), SynthSettings(count=1, seed=5, clean=True))
-        recording = str(skeleton_files(Path(folder))[0])
+        recording = str(synthetic_recordings(Path(folder), 2, seed=5)[0])
         result = {'command': 'python tools/node_startup.py ' + ' '.join(sys.argv[1:]),
                   'goal_s': GOAL_S, 'alone': {}, 'launched_together': {}}
         for name in args.nodes:
@@ -82,11 +79,7 @@ def main(argv=None):
             result['launched_together'][name] = _summary(runs)
             print(f'together: {name:<18} median {statistics.median(runs):.2f} s, max '
                   f'{max(runs):.2f} s', file=sys.stderr)
-    result['machine'] = {'cpus': os.cpu_count(), 'load_1min': round(os.getloadavg()[0], 2)}
-    text = json.dumps(result, indent=1)
-    print(text)
-    if args.json:
-        Path(args.json).write_text(text + '\n')
+    write_report(result, args.json)
     return 0
 
 

@@ -15,7 +15,6 @@ the probe got it (one more DDS hop, as a bridge would) minus the camera stamp. A
 processes share this machine's clock.
 """
 import argparse
-import json
 import os
 from pathlib import Path
 import sys
@@ -29,13 +28,13 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import qos_profile_sensor_data, QoSProfile
 from rclpy.signals import SignalHandlerOptions
 
+from handshake_ros.benchmarks.pipeline import synthetic_recordings
+from handshake_ros.benchmarks.report import write_report
 from handshake_ros.core.messages import Skeleton
-from handshake_ros.dataset.build import skeleton_files
 from handshake_ros.nodes import topics
 from handshake_ros.runtimes.node_processes import NodeProcess, ros_environment
 from handshake_ros.runtimes.parameters_file import default_parameters_file
 from handshake_ros.runtimes.ros_entry_points import PIPELINE
-from handshake_ros.synth.corpus import SynthSettings, write_corpus
 from handshake_ros.wire.backend import join_seconds, RclpyBackend
 from handshake_ros.wire.converters import decode
 
@@ -55,19 +54,10 @@ def main(argv=None):
     parser.add_argument('--json', help='write the figures here (e.g. results/ros_latency.json)')
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as folder:
-        recording = args.input or str(_synthetic_recording(Path(folder)))
+        recording = args.input or str(synthetic_recordings(Path(folder), 2, seed=5)[0])
         result = measure(recording, args.robot, args.frames, args.composed)
-    result['machine'] = {'cpus': os.cpu_count(), 'load_1min': round(os.getloadavg()[0], 2)}
-    text = json.dumps(result, indent=1)
-    print(text)
-    if args.json:
-        Path(args.json).write_text(text + '\n')
+    write_report(result, args.json)
     return 0
-
-
-def _synthetic_recording(folder):
-    write_corpus(folder, SynthSettings(count=2, seed=5, clean=True))
-    return skeleton_files(folder)[0]
 
 
 def measure(recording, robot, frames, composed=False):

@@ -25,7 +25,6 @@ from pathlib import Path
 import tempfile
 
 import numpy as np
-from tqdm import tqdm
 
 from handshake_ros.benchmarks.pipeline import (controller_settings, skeleton_episodes,
                                                synthetic_recordings)
@@ -34,6 +33,7 @@ from handshake_ros.control.live_prediction import LivePrediction
 from handshake_ros.control.reaching_controller import ReachingController
 from handshake_ros.core.kinect_joints import UPPER
 from handshake_ros.core.messages import ArmTrajectory
+from handshake_ros.core.progress import progress_bar
 from handshake_ros.core.promp import ProMP
 from handshake_ros.learning.hand_predictor import load_predictor
 from handshake_ros.robots.robot_profile import load_profile
@@ -161,7 +161,7 @@ def property_run(robots, streams, frames=None, seed=0, model_dir=None, quiet=Tru
             profile = load_profile(robot)
             bases = skeleton_episodes(paths, profile)
             totals = {kind: None for kind in KINDS}
-            for index in tqdm(range(streams), desc=robot, unit='stream', disable=quiet):
+            for index in progress_bar(range(streams), desc=robot, unit='stream', quiet=quiet):
                 kind = KINDS[index % len(KINDS)]
                 stamps, joints = bases[index % len(bases)]
                 if frames:

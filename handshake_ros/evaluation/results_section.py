@@ -127,7 +127,7 @@ def _human_onset(onset):
             f'{human["responder"]["mean"]:.3f} s)')
 
 
-def _goals(evaluation, bench, onset=None, real=None, folder='results', demo=None):
+def _goals(evaluation, bench, onset=None, real=None, startup=None, demo=None):
     """The issues' goals against what was measured, met or not."""
     robots = evaluation['robots']
 
@@ -213,13 +213,12 @@ def _goals(evaluation, bench, onset=None, real=None, folder='results', demo=None
              bench['total']['p99_us'] <= 1000),
             ('>= 10x faster than the reference (p50)', f'{bench["speedup_p50"]}x',
              bench['speedup_p50'] >= 10)]
-    cli = _optional(folder, 'cli_startup.json')
+    cli, nodes = startup or (None, None)
     if cli:
         rows = cli['commands'].values()
         slowest, memory = max(r['max_s'] for r in rows), max(r['peak_rss_mb'] for r in rows)
         checks.append(('`handshake --help`, `COMMAND --help` <= 1 s and <= 100 MB',
                        f'{slowest:.2f} s, {memory:.0f} MB', slowest <= 1.0 and memory <= 100))
-    nodes = _optional(folder, 'node_startup.json')
     if nodes:
         alone = max(n['median_s'] for n in nodes['alone'].values())
         together = max(n['median_s'] for n in nodes['launched_together'].values())
@@ -247,10 +246,9 @@ def _memory(folder):
             f'{memory["baseline_frame"]} and {memory["rss_at_end_mb"]:.1f} MB at the end.']
 
 
-def _startup(folder, demo):
+def _startup(cli, nodes, demo):
     """Waiting times: `--help`, node start-up (alone and launched together), the demo."""
     lines = []
-    cli = _optional(folder, 'cli_startup.json')
     if cli:
         rows = cli['commands'].values()
         lines += ['', f'**Start-up** (`{cli["command"]}`, `results/cli_startup.json`): '
@@ -260,7 +258,6 @@ def _startup(folder, demo):
                   f'{max(r["max_s"] for r in rows):.2f} s, peak RSS at most '
                   f'{max(r["peak_rss_mb"] for r in rows):.0f} MB (goal <= '
                   f'{cli["goal_s"]:.0f} s and <= {cli["goal_mb"]:.0f} MB).']
-    nodes = _optional(folder, 'node_startup.json')
     if nodes:
         lines += ['', f'Nodes (`{nodes["command"]}`, `results/node_startup.json`): seconds '
                   'from process start to `... running` (subscriptions made), median of '
@@ -388,12 +385,13 @@ def results_markdown(folder):
             f'{bench["speedup_p50"]}× faster at p50.', '']
     out += _bench(bench)
     out += _promp_peer(bench)
-    out += _startup(folder, demo)
+    startup = (_optional(folder, 'cli_startup.json'), _optional(folder, 'node_startup.json'))
+    out += _startup(*startup, demo)
     out += _memory(folder)
     onset_lines, onset = _onset(folder)
     out += onset_lines
     out += ['', '**Against the goals of the issues** (from the files above):', '']
-    out += _goals(evaluation, bench, onset, real, folder, demo)
+    out += _goals(evaluation, bench, onset, real, startup, demo)
     out += ['', END]
     return '\n'.join(out)
 

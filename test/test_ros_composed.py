@@ -36,6 +36,7 @@ def test_the_composed_pipeline_runs_three_nodes_in_one_process(recording):
         graph.probe.listen(topics.SKELETON)
         assert graph.nodes['fake_robot'].wait_ready(START_S) is not None
         assert pipeline.wait_all_ready(3, START_S) is not None, pipeline.output
+        graph.probe.wait_matched({name: 1 for name in graph.probe.subscriptions})
         replay = graph.start('skeleton_replay', input=str(recording), robot='pepper',
                              **LAUNCH_REPLAY_OVERRIDES)
         assert replay.wait_for('finished', REPLAY_S) is not None, replay.output
@@ -43,7 +44,11 @@ def test_the_composed_pipeline_runs_three_nodes_in_one_process(recording):
         published = int(FINISHED.search(replay.output).group(1))
         profile = load_profile('pepper')
         commands = values(graph, topics.ARM_COMMAND.name)
-        print(f'composed: {len(commands)} commands for {published} frames')
+        gaps = np.diff([c.stamp for c in commands]) * 30.0
+        print(f'composed: {len(commands)} commands for {published} frames; first at '
+              f'{commands[0].stamp - values(graph, topics.SKELETON.name)[0].stamp:.3f} s '
+              f'after the first skeleton; gaps (frames) '
+              f'{np.round(gaps[gaps > 1.5]).astype(int).tolist()}')
         # One thread does the three nodes' work: on a machine busy with other processes
         # (the other real-ROS tests' twelve nodes) it fell more than the camera topic's
         # depth (5) behind and lost 28 % of the frames; alone it lost none.

@@ -70,6 +70,7 @@ class Probe:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.heard = defaultdict(list)
+        self.subscriptions = {}
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
@@ -85,9 +86,24 @@ class Probe:
 
         def keep(message):
             heard.append((time.time(), decode(message, topic.ros_type, topic.domain_type)))
-        self.node.create_subscription(BACKEND.message_class(topic.ros_type), topic.name,
-                                      keep, qos)
+        self.subscriptions[topic.name] = self.node.create_subscription(
+            BACKEND.message_class(topic.ros_type), topic.name, keep, qos)
         return heard
+
+    def wait_matched(self, publishers, timeout_s=START_S):
+        """Wait until each listened topic's subscription is matched with its publishers
+        ({topic name: count}). The replay waits only for the graph to know of its
+        subscribers; the probe's own reader can match a node's writer later, and every
+        message before that is lost to the test (one CI run missed 15 commands so)."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            missing = {name: self.subscriptions[name].get_publisher_count()
+                       for name, count in publishers.items()
+                       if self.subscriptions[name].get_publisher_count() < count}
+            if not missing:
+                return
+            assert time.monotonic() < deadline, f'probe not matched: {missing}'
+            time.sleep(0.02)
 
     def call(self, service_type, name, request, timeout_s=30.0, resend_s=5.0):
         """The service's answer. A request sent just after discovery can go unanswered
@@ -165,6 +181,8 @@ def pepper(recording):
     graph.probe.listen(topics.trajectory_topic('/joint_trajectory'), RELIABLE)
     graph.probe.listen(topics.camera_topic('/skeleton/bodies', topics.POSE_ARRAY))
     graph.wait_ready()
+    graph.probe.wait_matched({name: 1 for name in graph.probe.subscriptions
+                              if name != '/skeleton/bodies'})
     replay = graph.start('skeleton_replay', input=str(recording), robot='pepper',
                          **REPLAY_OVERRIDES)
     done = replay.wait_for('finished', REPLAY_S)

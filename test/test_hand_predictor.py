@@ -8,8 +8,9 @@ import torch
 
 from handshake_ros.core.kinect_joints import UPPER
 from handshake_ros.learning.hand_baselines import constant_velocity, last_observed
-from handshake_ros.learning.hand_predictor import (frame_features, load_predictor,
-                                                   OnlineHandPredictor, PredictorConfig,
+from handshake_ros.learning.hand_predictor import (frame_features, hand_steps, HandMotion,
+                                                   load_predictor, OnlineHandPredictor,
+                                                   PredictorConfig,
                                                    PredictorModel, save_predictor,
                                                    sequence_features)
 from handshake_ros.learning.held_out_checks import final_hand_errors, predict_sequences
@@ -37,17 +38,17 @@ def torch_forward(network, joints):
 def torch_steps(network, joints, elapsed):
     """The torch LSTM fed one frame at a time, its state carried, the features taken as
     the online predictor is told (`frame_features`, steps over `elapsed` periods)."""
-    config, hc, previous, out = network.config, None, None, []
+    config, hc, out = network.config, None, []
+    motion = HandMotion(config.motion_frames)
     with torch.no_grad():
         for frame, periods in zip(joints, elapsed):
             frame = frame.reshape(15, 3)
-            x = torch.as_tensor(frame_features(frame, previous, config, periods),
+            x = torch.as_tensor(frame_features(frame, motion, config, periods),
                                 dtype=torch.float32)
             h, hc = network.lstm(((x - network.input_mean) / network.input_std)[None, None],
                                  hc)
             y = (network.head(h) * network.output_std + network.output_mean)[0, 0].double()
             out.append(y.numpy() + (frame[UPPER['HandRight']] if config.residual else 0))
-            previous = frame
     return np.array(out)
 
 
@@ -262,14 +263,16 @@ def test_settings_must_be_finite():
         TrainingSettings(epochs=0)
 
 
-@pytest.mark.parametrize('features, residual, hand_motion', [
-    ('arm_from_shoulder', True, True), ('arm_from_shoulder', True, False),
-    ('right_arm', True, False), ('right_arm', False, True),
-    ('upper_body', True, False), ('upper_body', False, False)])
+@pytest.mark.parametrize('features, residual, hand_motion, motion_frames', [
+    ('arm_from_shoulder', True, True, 4), ('arm_from_shoulder', True, True, 1),
+    ('arm_from_shoulder', True, False, 1), ('right_arm', True, False, 1),
+    ('right_arm', False, True, 3), ('upper_body', True, False, 1),
+    ('upper_body', False, False, 1)])
 def test_every_input_and_output_choice_runs_online_as_the_torch_lstm(
-        features, residual, hand_motion):
+        features, residual, hand_motion, motion_frames):
     network = random_network(3, PredictorConfig(features=features, residual=residual,
-                                                hand_motion=hand_motion, layers=3))
+                                                hand_motion=hand_motion, layers=3,
+                                                motion_frames=motion_frames))
     model = network.to_model()
     rng = np.random.default_rng(3)
     joints = rng.normal(0.1, 0.3, (12, 15, 3))
@@ -321,9 +324,35 @@ def test_hand_motion_is_the_hands_step_since_the_frame_before():
     # A step over two frame periods, told as such, is taken per period.
     moved = joints[0, 0].copy()
     moved[11] += [0.04, 0.0, 0.02]
-    skipped = frame_features(moved, joints[0, 0], PredictorConfig(hand_motion=True), 2.0)
+    motion = HandMotion(1)
+    config = PredictorConfig(hand_motion=True)
+    frame_features(joints[0, 0], motion, config)
+    skipped = frame_features(moved, motion, config, 2.0)
     np.testing.assert_allclose(skipped[9:], [0.02, 0.0, 0.01], atol=1e-12)
     np.testing.assert_array_equal(skipped[:9], frame_features(moved, None, PredictorConfig()))
+
+
+def test_hand_motion_over_several_frames_is_the_mean_step_since_the_oldest():
+    rng = np.random.default_rng(6)
+    joints = rng.normal(0, 0.3, (9, 15, 3))
+    hand = joints[:, 11]
+    steps = hand_steps(joints, 4)
+    expected = [np.zeros(3)] + [(hand[t] - hand[max(t - 4, 0)]) / min(t, 4)
+                                for t in range(1, 9)]
+    np.testing.assert_allclose(steps, expected, atol=1e-12)
+    np.testing.assert_allclose(hand_steps(joints[None], 4)[0], steps, atol=1e-12)
+    torch_steps_ = hand_steps(torch.as_tensor(joints), 4).numpy()
+    np.testing.assert_allclose(torch_steps_, steps, atol=1e-12)
+    # Online, frame by frame, it is the same; across lost frames it counts the periods.
+    motion = HandMotion(4)
+    np.testing.assert_allclose([motion.step(h) for h in hand], steps, atol=1e-12)
+    motion.reset()
+    periods = [1.0, 1.0, 3.0, 1.0, 2.0, 1.0]
+    online = [motion.step(h, p) for h, p in zip(hand, periods)]
+    np.testing.assert_allclose(online[3], (hand[3] - hand[0]) / 5.0, atol=1e-12)
+    np.testing.assert_allclose(online[5], (hand[5] - hand[1]) / 7.0, atol=1e-12)
+    with pytest.raises(ValueError, match='motion_frames must be an integer in'):
+        PredictorConfig(motion_frames=0)
 
 
 def test_normalising_by_sequences_never_takes_a_step_across_two_of_them():
@@ -352,15 +381,19 @@ def test_a_model_with_hand_motion_learns_how_far_a_moving_hand_still_goes():
         sequences.append(PartnerSequence(joints=joints, label=joints[-1, 11].copy(),
                                          performer=i % 6, source=f'r{i}', person=0))
     errors = {}
-    for hand_motion in (False, True):
+    for hand_motion, frames in ((False, 1), (True, 1), (True, 4)):
         result = train_predictor(sequences[:40], sequences[40:50], sequences[50:],
                                  TrainingSettings(epochs=60, input_noise=0.0, seed=1,
                                                   hand_motion=hand_motion,
+                                                  motion_frames=frames,
                                                   scale_augmentation=0.0,
                                                   direction_augmentation=0.0), quiet=True)
         predictions = predict_sequences(result.model, sequences[50:])
-        errors[hand_motion] = final_hand_errors(predictions, sequences[50:])['50']
-    assert errors[True] < 0.5 * errors[False], errors
+        errors[hand_motion, frames] = final_hand_errors(predictions, sequences[50:])['50']
+    # On noise-free reaches the one-frame step is the sharper; the mean over 4 frames
+    # lags the speed a little, and still says much of how far the hand goes.
+    assert errors[True, 1] < 0.5 * errors[False, 1], errors
+    assert errors[True, 4] < 0.75 * errors[False, 1], errors
 
 
 def test_a_version_1_model_file_is_the_papers_model(tmp_path):
@@ -373,6 +406,9 @@ def test_a_version_1_model_file_is_the_papers_model(tmp_path):
     loaded = load_predictor(tmp_path / 'old.npz')
     assert loaded.config.features == 'upper_body' and loaded.config.residual is False
     meta['version'] = 2
+    meta['config'].update(features='upper_body', residual=False, motion_frames=4)
+    (tmp_path / 'old.json').write_text(json.dumps(meta))
+    assert load_predictor(tmp_path / 'old.npz').config.motion_frames == 1
     meta['config']['features'] = 'left_leg'
     (tmp_path / 'old.json').write_text(json.dumps(meta))
     with pytest.raises(ValueError, match='old.json.*features must be one of'):

@@ -64,6 +64,11 @@ def add_parser(sub):
                              'how far a hand still goes is in how fast it moves, and that '
                              'transfers from synthetic to real people better than the arm '
                              'posture does (default: %(default)s)')
+    parser.add_argument('--motion-frames', type=int, default=defaults.motion_frames,
+                        metavar='N',
+                        help="the hand motion is the hand's mean step per frame over the last "
+                             'N frames: one frame is mostly tracker jitter late in a reach '
+                             '(default: %(default)s)')
     parser.add_argument('--absolute', action='store_true',
                         help="predict the final hand itself (the paper's output) instead of "
                              "the hand's remaining displacement from where it is now")
@@ -123,6 +128,7 @@ def run(args):
                                 learning_rate=args.learning_rate, seed=args.seed,
                                 input_noise=args.input_noise, features=args.features,
                                 residual=not args.absolute, hand_motion=args.hand_motion,
+                                motion_frames=args.motion_frames,
                                 scale_augmentation=args.scale_augmentation,
                                 direction_augmentation=args.direction_augmentation)
     out = Path(args.out)

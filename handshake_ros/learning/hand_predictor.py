@@ -19,6 +19,11 @@ population and one tracker has to work on others:
 * `residual=True`: the head gives the hand's remaining displacement, added to the
   hand now. Late in a reach the answer is then "about here", whatever the people the
   model was trained on; the network only has to learn how far a moving hand still goes.
+* `hand_motion=True`, `motion_frames=4`: the LSTM is also given the hand's mean step per
+  frame over the last 4 frames (133 ms). How far a hand still goes is in how fast it
+  moves; a one-frame step is mostly tracker jitter late in a reach (the synthetic
+  Kinect's is 2 cm a frame, a Nuitrack's 1 cm, the hand's own motion at 75 % of a reach
+  about 1.4 cm), and a model trained on one tracker's jitter reads another's wrongly.
 
 The model (`PredictorModel`) is its config and its weights, numpy arrays named as in
 the torch network's state_dict (`predictor_network`, which only training and the
@@ -30,6 +35,7 @@ time never imports torch: a robot's computer need not carry a 700 MB framework f
 Online use (`OnlineHandPredictor`) carries the hidden state, so a new frame costs one
 step; torch's per-call overhead for batch 1 is several times the arithmetic.
 """
+from collections import deque
 from dataclasses import asdict, dataclass
 import json
 from pathlib import Path
@@ -41,9 +47,11 @@ from handshake_ros.core.kinect_joints import UPPER, UPPER_BODY_JOINTS
 
 INPUT_SIZE = 3 * len(UPPER_BODY_JOINTS)
 MODEL_FORMAT = 'handshake_hand_predictor'
-MODEL_VERSION = 2
+MODEL_VERSION = 3
 #: Version 1 files predate `features` and `residual`: they are the paper's model.
 VERSION_1_CONFIG = {'features': 'upper_body', 'residual': False}
+#: Version 2 files predate `motion_frames`: their hand motion is the one-frame step.
+VERSION_2_CONFIG = {'motion_frames': 1}
 HAND = UPPER['HandRight']
 ARM_JOINTS = ('ShoulderRight', 'ElbowRight', 'WristRight', 'HandRight')
 #: Which joints the LSTM sees, and relative to which joint (None: as they are).
@@ -59,6 +67,8 @@ FEATURES = {
 #: hostile hand_predictor.json cannot make us allocate gigabytes.
 MAX_HIDDEN = 512
 MAX_LAYERS = 4
+#: One second at 30 fps: a longer mean step says nothing about the motion of now.
+MAX_MOTION_FRAMES = 30
 
 
 def _is_integer(value):
@@ -74,6 +84,8 @@ class PredictorConfig:
     features: str = 'arm_from_shoulder'
     residual: bool = True
     hand_motion: bool = False
+    #: The hand motion is the mean step per frame over this many frames.
+    motion_frames: int = 1
 
     def __post_init__(self):
         """One line naming the first bad field: a model file's config comes here first."""
@@ -92,6 +104,10 @@ class PredictorConfig:
         for name in ('residual', 'hand_motion'):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f'{name} must be true or false, got {getattr(self, name)!r}')
+        if not _is_integer(self.motion_frames) or \
+                not 1 <= self.motion_frames <= MAX_MOTION_FRAMES:
+            raise ValueError(f'motion_frames must be an integer in [1, {MAX_MOTION_FRAMES}], '
+                             f'got {self.motion_frames!r}')
 
     @property
     def feature_size(self):
@@ -108,13 +124,39 @@ def joint_features(joints, features):
     return chosen.reshape(*chosen.shape[:-2], -1)
 
 
-def hand_steps(joints):
-    """(..., T, 15, 3) -> (..., T, 3): the hand's step since the frame before (m), zero
-    at the first frame (numpy or torch)."""
+def hand_steps(joints, frames=1):
+    """(..., T, 15, 3) -> (..., T, 3): the hand's mean step per frame (m) over the last
+    `frames` frames, or over those there are; zero at the first frame (numpy or torch)."""
     hand = joints[..., HAND, :]
-    steps = hand * 0
-    steps[..., 1:, :] = hand[..., 1:, :] - hand[..., :-1, :]
-    return steps
+    count = hand.shape[-2]
+    earlier = [max(t - frames, 0) for t in range(count)]
+    spans = [[float(min(max(t, 1), frames))] for t in range(count)]
+    steps = hand - hand[..., earlier, :]
+    return steps / (np.asarray(spans) if isinstance(steps, np.ndarray)
+                    else steps.new_tensor(spans))
+
+
+class HandMotion:
+    """`hand_steps` one frame at a time: the hand's mean step per frame period since the
+    hand `frames` frames ago, the periods counted as told (more than one after a lost
+    frame). `reset` at a new episode."""
+
+    def __init__(self, frames=1):
+        self._recent = deque(maxlen=int(frames))   # (hand, periods since the one before)
+
+    def reset(self):
+        self._recent.clear()
+
+    def step(self, hand, elapsed_frames=1.0):
+        hand = np.array(hand, dtype=float)
+        periods = max(float(elapsed_frames), 1e-3)
+        if self._recent:
+            since = periods + sum(p for _, p in list(self._recent)[1:])
+            step = (hand - self._recent[0][0]) / since
+        else:
+            step = np.zeros(3)
+        self._recent.append((hand, periods))
+        return step
 
 
 def sequence_features(joints, config):
@@ -122,18 +164,16 @@ def sequence_features(joints, config):
     posture = joint_features(joints, config.features)
     if not config.hand_motion:
         return posture
-    return np.concatenate([posture, hand_steps(joints)], axis=-1)
+    return np.concatenate([posture, hand_steps(joints, config.motion_frames)], axis=-1)
 
 
-def frame_features(joints, previous, config, elapsed_frames=1.0):
-    """What the LSTM sees of one frame (15, 3) after `previous` (None at the first),
-    `elapsed_frames` frame periods before: the hand's step is taken per period."""
+def frame_features(joints, motion, config, elapsed_frames=1.0):
+    """What the LSTM sees of one frame (15, 3), `elapsed_frames` frame periods after the
+    one before; `motion` is the episode's HandMotion (stepped here)."""
     posture = joint_features(joints, config.features)
     if not config.hand_motion:
         return posture
-    step = (np.zeros(3) if previous is None
-            else (joints[HAND] - previous[HAND]) / max(float(elapsed_frames), 1e-3))
-    return np.concatenate([posture, step])
+    return np.concatenate([posture, motion.step(joints[HAND], elapsed_frames)])
 
 
 def weight_shapes(config):
@@ -236,8 +276,9 @@ def _read_config(meta_path):
     except (OSError, ValueError) as error:
         raise ValueError(f'hand predictor {meta_path}: {error}') from error
     if (not isinstance(meta, dict) or meta.get('format') != MODEL_FORMAT
-            or meta.get('version') not in (1, MODEL_VERSION)):
-        raise ValueError(f'{meta_path}: not a version 1 or {MODEL_VERSION} {MODEL_FORMAT} file')
+            or meta.get('version') not in (1, 2, MODEL_VERSION)):
+        raise ValueError(f'{meta_path}: not a version 1 to {MODEL_VERSION} {MODEL_FORMAT} '
+                         f'file')
     config = meta.get('config')
     fields = set(PredictorConfig.__dataclass_fields__)
     if not isinstance(config, dict) or not set(config) <= fields:
@@ -245,6 +286,8 @@ def _read_config(meta_path):
                          f'{sorted(fields)}, got {config!r}')
     if meta['version'] == 1:
         config = {**config, **VERSION_1_CONFIG}
+    if meta['version'] <= 2:
+        config = {**config, **VERSION_2_CONFIG}
     try:
         return PredictorConfig(**config)
     except (TypeError, ValueError) as error:
@@ -373,7 +416,7 @@ class OnlineHandPredictor:
         self._vector, self._ones = np.zeros(starts[-1] + 1 + n, self._DTYPE), starts
         self._joints = self._vector[:joints].reshape(-1, 3)
         self._motion = self._vector[joints:joints + motion] if motion else None
-        self._hand = self._joints[HAND - rows[0]]
+        self._hand_motion = HandMotion(config.motion_frames)
         # The features as a linear map of the joints held: posture (relative to the
         # origin), then the hand's step taken as it is.
         features = np.zeros((config.feature_size, joints + motion))
@@ -415,6 +458,7 @@ class OnlineHandPredictor:
         self._vector[self._ones] = 1.0
         for layer in self._layers:
             layer[3][:] = 0.0
+        self._hand_motion.reset()
         self.steps = 0
 
     def step(self, joints, elapsed_frames=1.0):
@@ -423,11 +467,8 @@ class OnlineHandPredictor:
         `elapsed_frames`: training frame periods since the frame before (more than one
         after a lost frame); the hand's step is taken per frame period."""
         joints = np.asarray(joints, dtype=float).reshape(-1, 3)
-        if self._motion is not None and self.steps:   # the first step of an episode is 0
-            np.subtract(joints[HAND], self._hand, out=self._motion)
-            elapsed = max(float(elapsed_frames), 1e-3)
-            if elapsed != 1.0:
-                self._motion /= elapsed
+        if self._motion is not None:   # the first step of an episode is 0
+            self._motion[:] = self._hand_motion.step(joints[HAND], elapsed_frames)
         self._joints[:] = joints[self._rows]
         for (weight, inputs, state, cell, gates, candidate, sigmoids, cell_and_candidate,
              forget_and_input, output, products) in self._layers:

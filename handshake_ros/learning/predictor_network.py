@@ -68,7 +68,7 @@ class HandPredictor(nn.Module):
         joints = joints.reshape(*joints.shape[:-1], -1, 3)
         features = joint_features(joints, self.config.features)
         if self.config.hand_motion:
-            features = torch.cat([features, hand_steps(joints)], dim=-1)
+            features = torch.cat([features, hand_steps(joints, self.config.motion_frames)], dim=-1)
         hidden, _ = self.lstm((features - self.input_mean) / self.input_std)
         out = self.head(hidden) * self.output_std + self.output_mean
         return out + joints[..., HAND, :] if self.config.residual else out

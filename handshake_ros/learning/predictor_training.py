@@ -11,7 +11,8 @@ import numpy as np
 
 from handshake_ros.core.kinect_joints import UPPER
 from handshake_ros.core.progress import progress_bar
-from handshake_ros.learning.hand_predictor import PredictorConfig, PredictorModel
+from handshake_ros.learning.hand_predictor import (MAX_MOTION_FRAMES, PredictorConfig,
+                                                   PredictorModel)
 
 
 @dataclass(frozen=True)
@@ -27,8 +28,13 @@ class TrainingSettings:
     #: What the LSTM sees and gives (hand_predictor.PredictorConfig).
     features: str = 'arm_from_shoulder'
     residual: bool = True
-    #: The hand's step since the previous frame as an input beside the posture.
+    #: The hand's step as an input beside the posture: its mean step per frame over
+    #: the last `motion_frames` frames (hand_predictor.PredictorConfig). Over 4 frames
+    #: rather than 1, six training seeds gave 0.047-0.052 m instead of 0.051-0.059 m at
+    #: 75 % observed on the real NuiSI partners, and no worse on the synthetic test
+    #: people (0.033-0.035 m either way).
     hand_motion: bool = True
+    motion_frames: int = 4
     #: Each training sequence is scaled about the body frame's origin by a factor drawn
     #: from 1 +- this (uniform): people come in more sizes than a corpus has.
     scale_augmentation: float = 0.1
@@ -52,6 +58,9 @@ class TrainingSettings:
                 or not 0 <= self.direction_augmentation <= 1:
             raise ValueError(f'input noise and weight decay must be >= 0, dropout and scale '
                              f'augmentation in [0, 1), got {self}')
+        if not 1 <= self.motion_frames <= MAX_MOTION_FRAMES:
+            raise ValueError(f'motion frames must be in [1, {MAX_MOTION_FRAMES}], got '
+                             f'{self.motion_frames}')
 
 
 @dataclass
@@ -124,7 +133,8 @@ def train_predictor(train, validation, test, settings=TrainingSettings(), quiet=
     rng = np.random.default_rng(settings.seed)
     model = HandPredictor(PredictorConfig(dropout=settings.dropout, features=settings.features,
                                           residual=settings.residual,
-                                          hand_motion=settings.hand_motion))
+                                          hand_motion=settings.hand_motion,
+                                          motion_frames=settings.motion_frames))
     model.set_normalisation([s.joints.reshape(len(s.joints), -1) for s in train],
                             np.concatenate([np.repeat(s.label[None], len(s.joints), axis=0)
                                             for s in train]))

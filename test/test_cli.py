@@ -140,6 +140,16 @@ def test_train_on_a_tiny_corpus_writes_models_report_and_plots(tmp_path, capsys)
                  'promp.png'):
         assert (out / name).stat().st_size > 0
     assert 'hand predictor: 2 epochs' in capsys.readouterr().out
+    assert report['predictor']['architecture']['motion_frames'] == 4
+    # --split-seed: another training seed on the same test performers.
+    again = tmp_path / 'again'
+    assert main(['train', '--data', str(episodes), '--out', str(again), '--epochs', '1',
+                 '--quiet', '--seed', '7', '--split-seed', '0', '--motion-frames', '2']) == 0
+    other = json.loads((again / 'training_report.json').read_text())
+    assert other['data']['split_seed'] == 0 and report['data']['split_seed'] == 0
+    assert other['data']['test_performers'] == report['data']['test_performers']
+    assert other['predictor']['settings']['seed'] == 7
+    assert other['predictor']['architecture']['motion_frames'] == 2
 
 
 def test_bench_writes_its_numbers(tmp_path, capsys):

@@ -46,6 +46,9 @@ def add_parser(sub):
     parser.add_argument('--seed', type=int, default=defaults.seed,
                         help='seed of the split, initialisation and shuffling (default: '
                              '%(default)s)')
+    parser.add_argument('--split-seed', type=int, default=None, metavar='S',
+                        help='seed of the split alone (default: --seed), to compare '
+                             'training seeds or settings on the same test performers')
     parser.add_argument('--test-fraction', type=float, default=0.2,
                         help='share of performers held out for testing (default: %(default)s)')
     parser.add_argument('--validation-fraction', type=float, default=0.15,
@@ -141,9 +144,10 @@ def run(args):
     if performers < 3:
         raise ValueError(f'{args.data}: {performers} performers; training needs at least 3 '
                          f'(train, validation and test are split by performer)')
-    train_idx, test_idx = split_by_performer(data.performers, args.test_fraction, args.seed)
+    split_seed = args.seed if args.split_seed is None else args.split_seed
+    train_idx, test_idx = split_by_performer(data.performers, args.test_fraction, split_seed)
     fit_rel, val_rel = split_by_performer(data.performers[train_idx], args.validation_fraction,
-                                          args.seed + 1)
+                                          split_seed + 1)
     fit_idx, val_idx = train_idx[fit_rel], train_idx[val_rel]
     train = partner_sequences([episodes[i] for i in fit_idx])
     validation = partner_sequences([episodes[i] for i in val_idx])
@@ -165,6 +169,7 @@ def run(args):
         'data': {'file': str(args.data), 'episodes': len(episodes),
                  'train_episodes': len(fit_idx), 'validation_episodes': len(val_idx),
                  'test_episodes': len(test_idx),
+                 'split_seed': split_seed,
                  'train_performers': _performers(episodes, fit_idx),
                  'validation_performers': _performers(episodes, val_idx),
                  'test_performers': _performers(episodes, test_idx), 'fps': data.fps},

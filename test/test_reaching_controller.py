@@ -54,6 +54,26 @@ def run_reach(method, profile, kinematics, promp, frames=50, seed=0, noise=0.005
     return goal, commands, controller
 
 
+@pytest.mark.parametrize('overshoot', [0.0, 0.02])
+def test_the_phase_is_done_when_the_hand_arrives_though_the_prediction_overshoots(
+        pepper, overshoot):
+    # Progress is measured towards the target (the prediction blended into the tracked
+    # hand): a prediction 2 cm beyond where the hand stops must not hold the reach back
+    # (against the raw prediction the phase ended at 0.91 here).
+    profile, kinematics, promp = pepper
+    controller = make_controller('promp_lstm', profile, promp, kinematics)
+    goal = kinematics.forward(profile.to_robot(promp.marginal(1.0)[0]))
+    start = goal + np.array([0.3, 0.1, -0.25])
+    predicted = goal + overshoot * (goal - start) / np.linalg.norm(goal - start)
+    state = profile.rest.copy()
+    onset, arrival = 5, 5 + 30
+    for k in range(arrival + 1):
+        hand = start + min_jerk((k - onset) / 30) * (goal - start)
+        command = controller.step(k / 30, predicted, hand, state)
+        state = command.positions
+    assert command.phase > 0.99, command.phase
+
+
 @pytest.mark.parametrize('method', METHODS)
 def test_reaches_the_hand_within_limits(pepper, method):
     profile, kinematics, promp = pepper

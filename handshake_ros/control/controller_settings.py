@@ -26,7 +26,8 @@ class ControllerSettings:
     #: the partner's joints; control/held_out_hand.py).
     held_out_start: bool = True
     #: Advance the phase at least as far as the partner's hand has come towards the
-    #: predicted final hand (through the inverse minimum-jerk profile); needs a prediction.
+    #: target, the predicted final hand blended into the tracked one (through the
+    #: inverse minimum-jerk profile); needs a prediction.
     progress_phase: bool = True
     #: IK iterations per frame. The IK is warm-started from the last frame's solution, so
     #: a slowly moving target is tracked with few and a far one converges over frames

@@ -216,7 +216,12 @@ class ReachingController(_ControllerBase):
         target = blend_target(predicted, tracked, elapsed, s.alpha, s.tau)
         phase = min(elapsed / s.expected_duration, 1.0)
         if s.progress_phase and predicted is not None:
-            phase = max(phase, progress_phase(self._start_hand, tracked, predicted))
+            # Towards the target, not the raw prediction: the prediction overshoots or
+            # falls short by a centimetre or two, and near the end of the way the
+            # inverse minimum-jerk profile turns a 6 mm overshoot of a 0.3 m reach into
+            # a phase of 0.87 when the hand arrives, so the arm arrived late; the target
+            # blends into the tracked hand, so the phase reaches 1 as the hand arrives.
+            phase = max(phase, progress_phase(self._start_hand, tracked, target))
         goal_mean, goal_cov = self._goal_mean, self._goal_cov
         if s.reachable_prior:
             time_left = max((1.0 - phase) * s.expected_duration, s.frame_period)

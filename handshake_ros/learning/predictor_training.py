@@ -32,7 +32,7 @@ class TrainingSettings:
     #: the last `motion_frames` frames (hand_predictor.PredictorConfig). Over 4 frames
     #: rather than 1, six training seeds gave 0.047-0.052 m instead of 0.051-0.059 m at
     #: 75 % observed on the real NuiSI partners, and no worse on the synthetic test
-    #: people (0.033-0.035 m either way).
+    #: people (0.033-0.036 m either way; tools/motion_frames_seeds.py).
     hand_motion: bool = True
     motion_frames: int = 4
     #: Each training sequence is scaled about the body frame's origin by a factor drawn

@@ -328,3 +328,21 @@ def test_a_jumping_skeleton_keeps_its_id_but_a_newcomer_gets_its_own():
     assert ids.assign(4 / 30, np.stack([people[0], people[1], stranger])) == (0, 1, 3)
     # Both the person and the skeleton it jumped to are there: two people, two ids.
     assert ids.assign(5 / 30, np.stack([people[0], people[1], jumped[1]])) == (0, 1, 2)
+
+
+def test_a_bag_at_another_rate_gives_episodes_at_the_models_30_fps(tmp_path, capsys, corpus):
+    frames = camera_frames(corpus[0][0], 'kinect_v2')
+    # The same handshake seen by a 15 Hz tracker: every other frame.
+    slow = write_bag(tmp_path / 'slow', frames[::2], 'kinect_v2')
+    out, report_path = tmp_path / 'episodes.npz', tmp_path / 'report.json'
+    code, printed, _ = run_cli(capsys, '--bag', slow, '--out', out, '--report', report_path)
+    assert code == 0, printed
+    assert json.loads(report_path.read_text())['resampled_from_fps'] == pytest.approx(15.0)
+    data = load_episodes(out)
+    assert data.fps == 30.0 and len(data.episodes) == 1
+    source = build_bag_dataset([slow], SETTINGS)[0][0]   # as extracted, at 15 Hz
+    episode = data.episodes[0]
+    assert len(episode.joints) - 1 == 2 * (len(source.joints) - 1)   # the same seconds
+    np.testing.assert_array_equal(episode.joints[-1], source.joints[-1])   # the contact
+    np.testing.assert_array_equal(episode.joints[::2], source.joints)
+    assert episode.onset_frame == 2 * source.onset_frame

@@ -131,8 +131,13 @@ def _rejected(report):
 
 def write_outputs(args, episodes, fps, settings, report):
     """The episode file and the report, each whole or not at all; with no episode the
-    report alone (it says why) and an error: an empty episode file would train nothing."""
+    report alone (it says why) and an error: an empty episode file would train nothing.
+    Episodes are written at the models' 30 fps (dataset/frame_rate.py); returns that."""
     from handshake_ros.dataset.episode_store import save_episodes
+    from handshake_ros.dataset.frame_rate import at_model_rate, needs_resampling
+    if episodes and needs_resampling(fps):
+        report['resampled_from_fps'] = round(float(fps), 3)
+        episodes, fps = at_model_rate(episodes, fps)
     text = json.dumps(report, indent=1) + '\n'
     if not episodes:
         with staged_files(args.report) as (report_path,):
@@ -143,6 +148,7 @@ def write_outputs(args, episodes, fps, settings, report):
     with staged_files(args.out, args.report) as (out_path, report_path):
         save_episodes(out_path, episodes, fps, settings)
         report_path.write_text(text)
+    return fps
 
 
 def run_bags(args, settings):
@@ -181,7 +187,7 @@ def run_nuisi(args, settings):
     else:
         episodes, report, fps = build_nuitrack_dataset(*args.nuitrack, settings)
         seen = f'{report["interactions"]} interactions seen in {report["frames"]} frames'
-    write_outputs(args, episodes, fps, report['settings'], report)
+    fps = write_outputs(args, episodes, fps, report['settings'], report)
     rejected = _rejected(report)
     print(f'{seen}, {report["episodes"]} episodes written to {args.out} ({fps:.4g} fps); '
           f'rejected: {rejected}')

@@ -97,6 +97,7 @@ def run(args):
     from handshake_ros.control.reaching_controller import robot_prior
     from handshake_ros.core.promp import ProMP
     from handshake_ros.dataset.episode_store import load_episodes
+    from handshake_ros.dataset.frame_rate import episode_set_at_model_rate
     from handshake_ros.dataset.subject_split import split_by_performer
     from handshake_ros.evaluation.closed_loop import (evaluate_method, EVALUATION_METHODS,
                                                       responder_onset_delays, robot_placement,
@@ -116,7 +117,7 @@ def run(args):
     models = Path(args.models) if args.models else default_model_dir()
     promp = ProMP.load(models / PROMP_FILE)
     predictor = load_predictor(models / PREDICTOR_FILE)
-    data = load_episodes(args.data)
+    data = episode_set_at_model_rate(load_episodes(args.data), args.data)
     train_idx, test_idx = split_by_performer(data.performers, args.test_fraction, args.seed)
     robots = [load_profile(name) for name in chosen_profiles(args.robot)]
     if args.fit_placement:

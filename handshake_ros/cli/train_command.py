@@ -118,6 +118,7 @@ def _performers(episodes, indices):
 
 def run(args):
     from handshake_ros.dataset.episode_store import load_episodes
+    from handshake_ros.dataset.frame_rate import episode_set_at_model_rate
     from handshake_ros.dataset.subject_split import split_by_performer
     from handshake_ros.learning.arm_demos import arm_demos
     from handshake_ros.learning.basis_selection import compare_bases
@@ -136,8 +137,9 @@ def run(args):
                                 direction_augmentation=args.direction_augmentation)
     out = Path(args.out)
     _check_out(out, args.overwrite)
-    data = load_episodes(args.data)
-    checks = {str(path): load_episodes(path) for path in args.check_data}
+    data = episode_set_at_model_rate(load_episodes(args.data), args.data)
+    checks = {str(path): episode_set_at_model_rate(load_episodes(path), path)
+              for path in args.check_data}
     out.mkdir(parents=True, exist_ok=True)
     episodes = data.episodes
     performers = len(set(data.performers.tolist()))

@@ -346,3 +346,17 @@ def test_a_bag_at_another_rate_gives_episodes_at_the_models_30_fps(tmp_path, cap
     np.testing.assert_array_equal(episode.joints[-1], source.joints[-1])   # the contact
     np.testing.assert_array_equal(episode.joints[::2], source.joints)
     assert episode.onset_frame == 2 * source.onset_frame
+
+
+@pytest.mark.parametrize('keep', [2, 3])
+def test_a_slower_tracker_is_cut_as_the_30_hz_one(tmp_path, corpus, keep):
+    # The same handshake seen at 15 and 10 Hz: the extraction's windows and limits
+    # keep their durations (ExtractionSettings.at_rate), so the cut is the same reach.
+    frames = camera_frames(corpus[0][0], 'kinect_v2')
+    at_30 = build_bag_dataset([write_bag(tmp_path / 'full', frames, 'kinect_v2')],
+                              SETTINGS)[0][0]
+    slow = build_bag_dataset([write_bag(tmp_path / 'slow', frames[::keep], 'kinect_v2')],
+                             SETTINGS)[0][0]
+    # Within 0.15 s (with the windows in frames: onset 0.17 s early, contact 0.2 s late).
+    for frame in ('onset_frame', 'contact_frame'):
+        assert abs(getattr(slow, frame) * keep - getattr(at_30, frame)) / 30 <= 0.15, frame

@@ -356,7 +356,7 @@ def _cut(distance, parted, next_meeting):
 
 def extract_interactions(stream, performer, settings):
     """Episodes and per-interaction decisions of one CameraStream (frames of the bag)."""
-    settings = replace(settings, fps=stream.fps)
+    settings = settings.at_rate(stream.fps)
     episodes, decisions = [], []
     notes = {'ignored_bodies': 0, 'body_order_changed': 0}
     frames = stream.recording.frames

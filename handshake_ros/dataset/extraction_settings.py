@@ -1,7 +1,10 @@
 """What `handshake dataset` keeps as a handshake episode and how it cleans it, apart from the
 extraction (dataset/extraction.py) so that the command line shows the defaults without
 loading scipy."""
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
+
+#: The rate the frame counts and the per-frame step below are given at (NTU's Kinect v2).
+REFERENCE_FPS = 30.0
 
 
 @dataclass(frozen=True)
@@ -23,6 +26,7 @@ class ExtractionSettings:
     cross_hand_tolerance: float = 0.03
     #: A reach needs at least this peak hand speed (m/s).
     min_peak_speed: float = 0.3
+    #: Frame counts at REFERENCE_FPS (`at_rate` turns them into the same durations).
     min_frames: int = 10
     median_window: int = 5
     savgol_window: int = 13
@@ -45,3 +49,15 @@ class ExtractionSettings:
 
     def as_dict(self):
         return asdict(self)
+
+    def at_rate(self, fps):
+        """These settings for a recording at `fps`: the windows, the shortest episode and
+        the largest step per frame kept to the same durations and speed as at 30 fps, so
+        that a 15 Hz tracker or a 100 Hz motion-capture system is cut as a Kinect is."""
+        scale = float(fps) / REFERENCE_FPS
+        savgol = max(5, int(round(self.savgol_window * scale)))
+        return replace(self, fps=float(fps),
+                       max_joint_step=self.max_joint_step / scale,
+                       min_frames=max(2, int(round(self.min_frames * scale))),
+                       median_window=max(1, int(round(self.median_window * scale))),
+                       savgol_window=savgol + (1 - savgol % 2))

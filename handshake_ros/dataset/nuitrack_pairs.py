@@ -24,7 +24,6 @@ untracked (0), which extraction rejects.
 Frame times jitter (16-55 ms between frames on NuiSI's streams); frames are taken as
 consecutive at the median rate.
 """
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -125,7 +124,7 @@ def build_nuitrack_dataset(first_path, second_path, settings=ExtractionSettings(
     """Episodes, report and frame rate of one session (two stream files)."""
     first, second = read_nuitrack_text(first_path), read_nuitrack_text(second_path)
     fps = first.fps
-    settings = replace(settings, fps=fps)
+    settings = settings.at_rate(fps)
     match = align_streams(first, second)
     present = first.tracked & (match >= 0) & second.tracked[np.maximum(match, 0)]
     label = f'{Path(first_path).name}+{Path(second_path).name}'

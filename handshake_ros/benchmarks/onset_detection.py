@@ -379,7 +379,8 @@ def _filled(points):
 
 def hand_speed(stream, fps):
     """The extraction's filtered hand speed (m/s), the signal its onset rule reads."""
-    return np.linalg.norm(_velocity(_filled(stream.hand), ExtractionSettings(fps=fps)), axis=1)
+    settings = ExtractionSettings().at_rate(fps)
+    return np.linalg.norm(_velocity(_filled(stream.hand), settings), axis=1)
 
 
 def idle_stretches(stream, fps, min_seconds):

@@ -113,13 +113,9 @@ def test_unreadable_file_is_rejected_not_fatal(tmp_path, small_corpus):
     assert report['rejected'] == {'unreadable_file': 1} and report['episodes'] == 2
 
 
-def test_train_on_a_tiny_corpus_writes_models_report_and_plots(tmp_path, capsys):
-    data = tmp_path / 'd'
-    assert main(['synth', '--out', str(data), '--count', '10', '--seed', '4', '--clean',
-                 '--quiet']) == 0
-    episodes = tmp_path / 'e.npz'
-    assert main(['dataset', '--ntu-dir', str(data), '--out', str(episodes), '--report',
-                 str(tmp_path / 'r.json'), '--quiet']) == 0
+def test_train_on_a_tiny_corpus_writes_models_report_and_plots(tmp_path, capsys,
+                                                               tiny_episodes):
+    episodes = tiny_episodes
     out = tmp_path / 'models'
     assert main(['train', '--data', str(episodes), '--out', str(out), '--epochs', '2',
                  '--quiet']) == 0

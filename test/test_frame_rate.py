@@ -54,14 +54,8 @@ def test_a_rate_within_one_percent_is_left_as_it_is():
     assert fps == 29.97 and episodes[0] is source
 
 
-def test_dataset_files_at_another_rate_train_at_30_fps(tmp_path, capsys):
-    data = tmp_path / 'd'
-    assert main(['synth', '--out', str(data), '--count', '10', '--seed', '4', '--clean',
-                 '--quiet']) == 0
-    episodes = tmp_path / 'e.npz'
-    assert main(['dataset', '--ntu-dir', str(data), '--out', str(episodes), '--report',
-                 str(tmp_path / 'r.json'), '--quiet']) == 0
-    loaded = load_episodes(episodes)
+def test_dataset_files_at_another_rate_train_at_30_fps(tmp_path, capsys, tiny_episodes):
+    loaded = load_episodes(tiny_episodes)
     fast = tmp_path / 'fast.npz'       # as a 60 Hz system would have recorded them
     save_episodes(fast, [resample_episode(e, 30.0, to_fps=60.0) for e in loaded.episodes],
                   60.0, loaded.settings)

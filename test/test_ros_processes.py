@@ -97,9 +97,9 @@ class Probe:
         message before that is lost to the test (one CI run missed 15 commands so)."""
         deadline = time.monotonic() + timeout_s
         while True:
-            missing = {name: self.subscriptions[name].get_publisher_count()
-                       for name, count in publishers.items()
-                       if self.subscriptions[name].get_publisher_count() < count}
+            matched = {name: self.subscriptions[name].get_publisher_count()
+                       for name in publishers}
+            missing = {name: n for name, n in matched.items() if n < publishers[name]}
             if not missing:
                 return
             assert time.monotonic() < deadline, f'probe not matched: {missing}'

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from handshake_ros.control.motion_onset import MotionOnsetDetector
+from handshake_ros.control.motion_onset import KnownOnset, MotionOnsetDetector
 from handshake_ros.control.reaching_controller import (ControllerSettings, make_controller,
                                                        METHODS)
 from handshake_ros.control.target_blending import blend_target, tracked_weight
@@ -228,3 +228,44 @@ def test_the_commanded_posture_now_is_np_interp_of_the_last_command_on_every_joi
             assert np.array_equal(_ControllerBase._commanded_now(controller, time), expected)
         assert _ControllerBase._commanded_now(controller, knots[-1] + 1e-9) is None
         assert _ControllerBase._commanded_now(controller, knots[0] - 1e-9) is None
+
+
+def _hold_on(profile, kinematics, promp, goal, settings, frames=60):
+    """A perfect arm reaching for a hand that is already still at `goal`; the hand's
+    final distance from it."""
+    controller = make_controller('promp_lstm', profile, promp, kinematics, settings,
+                                 KnownOnset(0.0))
+    state = profile.rest.copy()
+    for k in range(frames):
+        state = controller.step(k / 30, goal, goal, state).positions
+    return float(np.linalg.norm(kinematics.forward(state) - goal))
+
+
+def test_the_arm_ends_on_a_still_hand_near_a_joint_limit(pepper):
+    # Pepper's hand in front of its midline needs the shoulder roll at its limit: with
+    # the IK solution observed under its Laplace covariance (the ProMP's prior counted
+    # twice) the final posture stayed between the solution and the prior's mean, 13 mm
+    # off (a synthetic partner of the closed-loop evaluation).
+    profile, kinematics, promp = pepper
+    goal = np.array([0.1383, -0.0034, -0.0187])
+    assert _hold_on(profile, kinematics, promp, goal, ControllerSettings()) < 0.002
+    assert _hold_on(profile, kinematics, promp, goal,
+                    ControllerSettings(laplace_goal=True)) > 0.008
+
+
+def test_an_early_prediction_moves_the_arm_as_much_as_it_deserves(pepper):
+    # When a reach starts the predicted final hand is off by about prediction_sd: a
+    # prediction 18 cm from the usual meeting point must change the first commands less
+    # than it would if the target were known to 1 mm.
+    profile, kinematics, promp = pepper
+    usual = kinematics.forward(profile.to_robot(promp.marginal(1.0)[0]))
+    hand = usual + np.array([0.3, 0.1, -0.25])
+
+    def planned(prediction, sd):
+        controller = make_controller('promp_lstm', profile, promp, kinematics,
+                                     ControllerSettings(prediction_sd=sd), KnownOnset(0.0))
+        return controller.step(0.0, prediction, hand, profile.rest.copy()).horizon[-1]
+
+    far = usual + np.array([0.0, -0.15, 0.1])
+    change = {sd: np.abs(planned(far, sd) - planned(usual, sd)).max() for sd in (0.0, 0.15)}
+    assert change[0.15] < 0.5 * change[0.0], change

@@ -20,7 +20,21 @@ class ControllerSettings:
     horizon: int = 5                       # future points in each command
     state_variance: float = 1e-4           # rad^2, current joint state observation
     target_variance: float = 1e-6          # m^2, Sigma_x of the IK (1 mm)
-    goal_variance_floor: float = 1e-5      # rad^2 added to the IK covariance
+    #: How closely the trajectory's final posture keeps to the IK solution (rad^2): the
+    #: joint-space conditioning observes the solution with this variance, not with the
+    #: solution's Laplace covariance, which holds the ProMP's prior a second time.
+    goal_variance_floor: float = 1e-5
+    #: The paper's goal observation: the IK solution with its Laplace covariance (plus
+    #: goal_variance_floor). It counts the ProMP's prior twice (the IK's prior is the
+    #: ProMP's final posture) and leaves the final posture between the solution and the
+    #: prior's mean: Pepper's hand stayed 1-2 cm off a still partner's.
+    laplace_goal: bool = False
+    #: How far off (m, one standard deviation) the predicted final hand is when a reach
+    #: starts, falling linearly to 0 when it is due: the IK's Sigma_x adds its square to
+    #: target_variance (promp_lstm only), so that an early prediction moves the arm
+    #: about as much as it deserves. 0.15 m follows the LSTM's held-out error after
+    #: 25/50/75 % observed (0.11/0.08/0.03 m synthetic, 0.12/0.12/0.05 m real).
+    prediction_sd: float = 0.15
     onset_distance: float = 0.03           # m
     #: A hand held out and still starts the reach even without a motion onset (given
     #: the partner's joints; control/held_out_hand.py).
@@ -64,6 +78,9 @@ class ControllerSettings:
                              f'{self.rest_return_speed}')
         if self.ik_iterations < 1:
             raise ValueError(f'controller ik_iterations must be >= 1, got {self.ik_iterations}')
+        if not (math.isfinite(self.prediction_sd) and 0.0 <= self.prediction_sd <= 1.0):
+            raise ValueError(f'controller setting prediction_sd must be in [0, 1] m, got '
+                             f'{self.prediction_sd}')
         for name in ('command_tracking_tolerance', 'actuator_lead_s'):
             value = getattr(self, name)
             if not (math.isfinite(value) and 0.0 <= value <= 2.0):

@@ -6,10 +6,12 @@ Per frame (paper Sec. III-D, DESIGN.md section 7):
 2. the target blends the LSTM's predicted final hand into the tracked hand;
 3. task-space conditioning: the IK solution (prior-weighted, Pinocchio) for the target
    at the final phase; the prior is the ProMP's final posture times the postures the arm
-   can still get to in time (control/reachable_prior.py);
+   can still get to in time (control/reachable_prior.py), and the target is as
+   uncertain as the prediction in it still is (`prediction_sd`);
 4. from the learnt prior - never from last frame's posterior, so nothing accumulates -
    condition on the current joint state at the current phase and on the IK solution at
-   the final phase;
+   the final phase, held to it closely (`goal_variance_floor`): the solution already
+   weighs the prior, and its Laplace covariance would count the prior twice;
 5. the command is the conditioned mean over a short horizon, timed so that a robot too
    slow for the nominal timing makes up for it beforehand (control/time_scaling.py),
    clamped to the profile's joint limits and to what its velocity limits allow from the
@@ -202,6 +204,7 @@ class ReachingController(_ControllerBase):
         self._start_hand = None
         self._goal_mean, self._goal_cov = self.prior.marginal(1.0)
         self._goal_precision = np.linalg.inv(self._goal_cov)
+        self._goal_floor = settings.goal_variance_floor * np.eye(len(profile.joints))
 
     def reset(self):
         super().reset()
@@ -227,8 +230,16 @@ class ReachingController(_ControllerBase):
             time_left = max((1.0 - phase) * s.expected_duration, s.frame_period)
             goal_mean, goal_cov = reachable_prior(goal_mean, self._goal_precision, state,
                                                   self.profile.max_velocity, time_left)
-        solution = self.ik.solve(target, s.target_variance, goal_mean, goal_cov)
-        goal_cov = solution.covariance + s.goal_variance_floor * np.eye(len(state))
+        target_variance = s.target_variance
+        if predicted is not None and s.prediction_sd:
+            # The target is as uncertain as the prediction in it: early on the IK keeps
+            # closer to the prior's posture, and a slow arm is not sent after a guess.
+            target_variance += (s.prediction_sd * (1.0 - phase)) ** 2
+        solution = self.ik.solve(target, target_variance, goal_mean, goal_cov)
+        # The solution already weighs the ProMP's prior: observed with the floor alone,
+        # the final posture is the solution's (see ControllerSettings.laplace_goal).
+        goal_cov = (solution.covariance + self._goal_floor if s.laplace_goal
+                    else self._goal_floor)
         observations = [(1.0, solution.joints, goal_cov)]
         if phase < 1.0:
             # Once the reach is due the state is no longer observed: next to the goal it

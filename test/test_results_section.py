@@ -54,3 +54,24 @@ def test_the_onset_reference_comes_from_the_onset_benchmark_when_there(tmp_path)
     assert 'Motion onset' in text and '(0.133 s)' in text
     goal = next(line for line in text.splitlines() if 'onset delay <= 0.15' in line)
     assert '0.123 s' in goal and '0.432 s' in goal
+
+
+def test_not_worse_is_judged_on_the_earlier_people_when_they_were_measured(tmp_path):
+    folder = tmp_path / 'results'
+    shutil.copytree(ROOT / 'results', folder)
+    (folder / 'evaluation_earlier_people.json').unlink(missing_ok=True)
+    goal = next(line for line in results_markdown(folder).splitlines()
+                if 'not worse than before' in line)
+    assert 'calibrated people' in goal and 'same people' not in goal
+    earlier = {'earlier_release': {'commit': 'abc', 'final_error_m': {'pepper': 0.005}},
+               'robots': {'pepper': {'promp_lstm': {'episodes': 3,
+                                                    'final_error_m': {'mean': 0.0042}}}}}
+    (folder / 'evaluation_earlier_people.json').write_text(json.dumps(earlier))
+    goal = next(line for line in results_markdown(folder).splitlines()
+                if 'not worse than before' in line)
+    assert 'same people (pepper 0.005 m)' in goal and 'pepper 0.0042 m' in goal
+    assert goal.endswith('| met |')
+    earlier['robots']['pepper']['promp_lstm']['final_error_m']['mean'] = 0.0051
+    (folder / 'evaluation_earlier_people.json').write_text(json.dumps(earlier))
+    assert next(line for line in results_markdown(folder).splitlines()
+                if 'not worse than before' in line).endswith('**not met** |')

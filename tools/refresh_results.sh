@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Refresh results/ and the README's results section from the commands that make them.
 # Deterministic inputs: the training corpus of the shipped models (synth seed 2026, 630
-# recordings) and the demo's own people (seed 4242). About 30 minutes on 2 cores.
+# recordings) and the demo's own people (seed 4242). About 35 minutes on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ ! -f data/train_episodes.npz ]; then
@@ -25,6 +25,9 @@ if [ -f "$real" ]; then
 else
   echo "refresh_results: $real absent; results/evaluation_real.json left as it is" >&2
 fi
+# The earlier release's synthetic people, for "not worse than before" on the same people
+# (the release comes from this repository's history).
+python tools/earlier_people.py --json results/evaluation_earlier_people.json > /dev/null
 handshake demo --out data/demo --quiet
 cp data/demo/report.json results/demo_report.json
 cp data/demo/prediction_snapshots.png results/prediction_snapshots.png

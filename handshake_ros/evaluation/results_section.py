@@ -127,7 +127,8 @@ def _human_onset(onset):
             f'{human["responder"]["mean"]:.3f} s)')
 
 
-def _goals(evaluation, bench, onset=None, real=None, startup=None, demo=None):
+def _goals(evaluation, bench, onset=None, real=None, startup=None, demo=None,
+           earlier=None):
     """The issues' goals against what was measured, met or not."""
     robots = evaluation['robots']
 
@@ -159,7 +160,17 @@ def _goals(evaluation, bench, onset=None, real=None, startup=None, demo=None):
     #: (mean final error over reachable partners, the earlier generator's people).
     before = {'pepper': 0.0047, 'elenoide': 0.0181, 'romeo': 0.0051}
     worse = {r: lstm(r, 'final_error_m') for r in before if r in robots}
-    if worse:
+    if earlier:
+        # The same people as the earlier figures (tools/earlier_people.py).
+        same = earlier['robots']
+        before = earlier['earlier_release']['final_error_m']
+        again = {r: lstm(r, 'final_error_m', same) for r in before if r in same}
+        checks.append(('synthetic not worse than before, on the same people (' + ', '.join(
+            f'{r} {v}' for r, v in before.items()) + ' m)',
+            ', '.join(f'{r} {v:.4f}' for r, v in again.items()) + ' m (the earlier people; '
+            'on the calibrated ones ' + ', '.join(f'{r} {v:.4f}' for r, v in worse.items())
+            + ' m)', all(v <= before[r] for r, v in again.items())))
+    elif worse:
         checks.append(('synthetic not worse than before (' + ', '.join(
             f'{r} {v}' for r, v in before.items()) + ' m)',
             ', '.join(f'{r} {v:.4f}' for r, v in worse.items()) + ' m (now calibrated people)',
@@ -391,7 +402,8 @@ def results_markdown(folder):
     onset_lines, onset = _onset(folder)
     out += onset_lines
     out += ['', '**Against the goals of the issues** (from the files above):', '']
-    out += _goals(evaluation, bench, onset, real, startup, demo)
+    out += _goals(evaluation, bench, onset, real, startup, demo,
+                  _optional(folder, 'evaluation_earlier_people.json'))
     out += ['', END]
     return '\n'.join(out)
 

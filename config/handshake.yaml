@@ -33,7 +33,7 @@ promp_conditioner:
     expected_duration_s: 1.0667   # 32 frames at 30 fps
     horizon: 5
     velocity_timing: true         # slow robots advance the phase to arrive on time
-    reachable_prior: true         # slow robots prefer final postures they can reach in time
+    reachable_bounds: true        # slow robots aim for final postures they can reach in time
 
 fake_robot:
   ros__parameters:

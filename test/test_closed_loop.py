@@ -108,8 +108,8 @@ def test_fit_placement_prints_the_fitted_base_position(tmp_path, episodes, model
 def test_evaluate_settings_for_ablations_are_parsed_by_type_and_checked():
     from handshake_ros.cli.evaluate_command import controller_settings
     settings = controller_settings(['velocity_timing=false', 'horizon=3',
-                                    'expected_duration=1.2', 'reachable_prior=True'])
-    assert settings.velocity_timing is False and settings.reachable_prior is True
+                                    'expected_duration=1.2', 'reachable_bounds=True'])
+    assert settings.velocity_timing is False and settings.reachable_bounds is True
     assert settings.horizon == 3 and settings.expected_duration == 1.2
     for bad, message in (('speed=2', 'NAME one of'), ('horizon=1.5', 'must be an integer'),
                          ('velocity_timing=0', 'true or false'), ('horizon', 'NAME=VALUE'),

@@ -95,6 +95,9 @@ def test_each_frame_starts_from_the_learnt_prior(pepper):
     _, _, controller = run_reach('promp_lstm', profile, kinematics, promp, frames=20)
     prior_mean, prior_cov = controller.prior.mean_w.copy(), controller.prior.cov_w.copy()
     state = profile.rest + 0.05
+    for _ in range(10):
+        # (the warm-started IK may take a few frames to converge on a new target)
+        controller.step(1.0, np.array([0.2, -0.2, 0.0]), np.array([0.2, -0.2, 0.0]), state)
     first = controller.step(1.0, np.array([0.2, -0.2, 0.0]), np.array([0.2, -0.2, 0.0]), state)
     for _ in range(5):
         again = controller.step(1.0, np.array([0.2, -0.2, 0.0]), np.array([0.2, -0.2, 0.0]),

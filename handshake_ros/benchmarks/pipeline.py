@@ -220,9 +220,10 @@ class ReferenceIk:
     def reset(self):
         self._last = None
 
-    def solve(self, target, target_cov, prior_mean, prior_cov, start=None):
+    def solve(self, target, target_cov, prior_mean, prior_cov, start=None, bounds=None):
         joints = reference_solve(self.kinematics, target, target_cov, prior_mean, prior_cov,
-                                 start=self._last if start is None else start)
+                                 start=self._last if start is None else start,
+                                 bounds=bounds)
         self._last = joints
         position, jacobian = self.kinematics.position_and_jacobian(joints)
         information = _precision(prior_cov, len(joints)) \

@@ -54,9 +54,9 @@ class ControllerSettings:
     #: for the nominal timing somewhere makes up for it beforehand
     #: (control/time_scaling.py); False keeps the nominal timing.
     velocity_timing: bool = True
-    #: Multiply the IK's prior over the final posture by the postures the arm can get to
-    #: in the time left (control/reachable_prior.py); False uses the ProMP's alone.
-    reachable_prior: bool = True
+    #: Bound the IK to the postures the arm can get to in the time left at its velocity
+    #: limits (control/reachable_bounds.py); False bounds it by the joint limits alone.
+    reachable_bounds: bool = True
     #: Plan from the posture last commanded for now while the measured arm is within this
     #: of it on every joint (rad); beyond it (or with 0) plan from the measured state.
     command_tracking_tolerance: float = 0.35

@@ -5,9 +5,9 @@ Per frame (paper Sec. III-D, DESIGN.md section 7):
    the expected duration of a reach;
 2. the target blends the LSTM's predicted final hand into the tracked hand;
 3. task-space conditioning: the IK solution (prior-weighted, Pinocchio) for the target
-   at the final phase; the prior is the ProMP's final posture times the postures the arm
-   can still get to in time (control/reachable_prior.py), and the target is as
-   uncertain as the prediction in it still is (`prediction_sd`);
+   at the final phase; the prior is the ProMP's final posture, the joint bounds the
+   postures the arm can still get to in time (control/reachable_bounds.py), and the
+   target is as uncertain as the prediction in it still is (`prediction_sd`);
 4. from the learnt prior - never from last frame's posterior, so nothing accumulates -
    condition on the current joint state at the current phase and on the IK solution at
    the final phase, held to it closely (`goal_variance_floor`): the solution already
@@ -35,7 +35,7 @@ import numpy as np
 
 from handshake_ros.control.controller_settings import ControllerSettings, METHODS
 from handshake_ros.control.motion_onset import MotionOnsetDetector
-from handshake_ros.control.reachable_prior import reachable_prior
+from handshake_ros.control.reachable_bounds import reachable_bounds
 from handshake_ros.control.target_blending import blend_target
 from handshake_ros.control.time_scaling import horizon_phases
 from handshake_ros.core.min_jerk import min_jerk
@@ -203,7 +203,6 @@ class ReachingController(_ControllerBase):
         self.prior = robot_prior(promp, profile)
         self._start_hand = None
         self._goal_mean, self._goal_cov = self.prior.marginal(1.0)
-        self._goal_precision = np.linalg.inv(self._goal_cov)
         self._goal_floor = settings.goal_variance_floor * np.eye(len(profile.joints))
 
     def reset(self):
@@ -225,17 +224,18 @@ class ReachingController(_ControllerBase):
             # a phase of 0.87 when the hand arrives, so the arm arrived late; the target
             # blends into the tracked hand, so the phase reaches 1 as the hand arrives.
             phase = max(phase, progress_phase(self._start_hand, tracked, target))
-        goal_mean, goal_cov = self._goal_mean, self._goal_cov
-        if s.reachable_prior:
+        bounds = None
+        if s.reachable_bounds:
             time_left = max((1.0 - phase) * s.expected_duration, s.frame_period)
-            goal_mean, goal_cov = reachable_prior(goal_mean, self._goal_precision, state,
-                                                  self.profile.max_velocity, time_left)
+            bounds = reachable_bounds(state, self.profile.max_velocity, time_left,
+                                      self.profile.lower, self.profile.upper)
         target_variance = s.target_variance
         if predicted is not None and s.prediction_sd:
             # The target is as uncertain as the prediction in it: early on the IK keeps
             # closer to the prior's posture, and a slow arm is not sent after a guess.
             target_variance += (s.prediction_sd * (1.0 - phase)) ** 2
-        solution = self.ik.solve(target, target_variance, goal_mean, goal_cov)
+        solution = self.ik.solve(target, target_variance, self._goal_mean, self._goal_cov,
+                                 bounds=bounds)
         # The solution already weighs the ProMP's prior: observed with the floor alone,
         # the final posture is the solution's (see ControllerSettings.laplace_goal).
         goal_cov = (solution.covariance + self._goal_floor if s.laplace_goal

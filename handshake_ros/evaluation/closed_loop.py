@@ -13,7 +13,7 @@ training split): the robot is moved so that its own mean final hand position (th
 learnt ProMP's final posture through its kinematics) meets the mean final hand of the
 partners; a small robot like Pepper stands closer than the human responder did.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -35,8 +35,9 @@ START_RADIUS = 0.01
 #: A partner's final hand counts as reachable if IK gets the robot's hand this close (m).
 REACH_TOLERANCE = 0.005
 #: An evaluation-only method: promp_lstm told the partner's true final hand from the
-#: first frame instead of the LSTM's prediction; the error left is the controller's and
-#: the people's share, the floor a better predictor could reach.
+#: first frame instead of the LSTM's prediction, and that it is right (prediction_sd 0);
+#: the error left is the controller's and the people's share, the floor a better
+#: predictor could reach.
 ORACLE = 'promp_oracle'
 EVALUATION_METHODS = (*METHODS, ORACLE)
 
@@ -119,6 +120,9 @@ def run_episode(episode, method, profile, kinematics, promp, predictor_model, pl
     instead of when the detector finds it; `actuator` (an ActuatorModel) makes the arm
     late and lagging like the real one instead of ideal."""
     geometry = EpisodeGeometry(episode)
+    if method == ORACLE:
+        # A prediction known to be right from the first frame.
+        settings = replace(settings, prediction_sd=0.0)
     controller = make_controller('promp_lstm' if method == ORACLE else method, profile, promp,
                                  kinematics, settings, KnownOnset(0.0) if known_onset else None)
     reachable = is_reachable(kinematics, profile, geometry.partner_final_hand() - placement)

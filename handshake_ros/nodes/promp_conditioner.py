@@ -90,9 +90,9 @@ class PrompConditioner:
         ParameterSpec('velocity_timing', ControllerSettings.velocity_timing,
                       'Advance the phase faster where the velocity limits would make the '
                       'robot late (slow robots); false keeps the nominal timing.'),
-        ParameterSpec('reachable_prior', ControllerSettings.reachable_prior,
-                      'Prefer final postures the arm can get to in the time left (slow '
-                      'robots); false uses the learnt final posture alone.'),
+        ParameterSpec('reachable_bounds', ControllerSettings.reachable_bounds,
+                      'Aim for final postures the arm can get to in the time left at its '
+                      'velocity limits (slow robots); false: any within the joint limits.'),
         ParameterSpec('joint_state_timeout_s', 0.5, 'A joint state older than this is not '
                       'used.', minimum=0.01, maximum=10.0),
         *shared.INTERACTION, shared.WARN_PERIOD,
@@ -110,7 +110,7 @@ class PrompConditioner:
             onset_distance=port.parameter('onset_distance_m'),
             held_out_start=port.parameter('held_out_start'),
             velocity_timing=port.parameter('velocity_timing'),
-            reachable_prior=port.parameter('reachable_prior'))
+            reachable_bounds=port.parameter('reachable_bounds'))
         self.controller = make_controller(port.parameter('method'), self.profile,
                                           ProMP.load(f'{folder}/{PROMP_FILE}'),
                                           self.profile.kinematics(), settings)

@@ -213,6 +213,7 @@ class TaskSpaceIk:
         rotation = kinematics.base_rotation
         self._rotation = None if np.array_equal(rotation, np.eye(3)) else rotation
         self._rotation_t = rotation.T.copy()
+        self._unit_cross_map = CROSS_TENSOR @ rotation
         self._translation = kinematics.base_translation
         # The task-space error is taken in the model's root frame, e = p - (t + R x*), so
         # the base rotation goes into the target whitening: Wx R^T. Block diagonal
@@ -240,18 +241,32 @@ class TaskSpaceIk:
         """Forget the warm start (a new interaction)."""
         self._last, self._stacked, self._open = None, False, False
 
-    def _start(self, start, mean):
+    def _start(self, start, mean, lower, upper):
         if start is not None:
             start = np.asarray(start, dtype=float)
             if start.shape != mean.shape or not _finite(start):
                 raise ValueError(f'IK start must be a finite ({mean.shape[0]},) vector')
-        return np.minimum(np.maximum(mean if start is None else start, self._lower),
-                          self._upper)
+        return np.minimum(np.maximum(mean if start is None else start, lower), upper)
 
-    def solve(self, target, target_cov, prior_mean, prior_cov, start=None):
+    def _box(self, bounds):
+        """(lower, upper, bounds as float pairs) of a solve: the joint limits, or
+        `bounds` (lower, upper) within them."""
+        if bounds is None:
+            return self._lower, self._upper, self._bounds
+        lower, upper = (np.asarray(b, dtype=float) for b in bounds)
+        if lower.shape != (self._n,) or upper.shape != (self._n,) or not (
+                _finite(lower) and _finite(upper)):
+            raise ValueError(f'IK bounds must be two finite ({self._n},) vectors')
+        lower = np.minimum(np.maximum(lower, self._lower), self._upper)
+        upper = np.maximum(np.minimum(upper, self._upper), lower)
+        return lower, upper, tuple(zip(lower.tolist(), upper.tolist()))
+
+    def solve(self, target, target_cov, prior_mean, prior_cov, start=None, bounds=None):
         """The MAP joints for hand target x* (3,) with covariance Sigma_x (a variance, (3,)
         variances or (3, 3), in the base frame) and the prior N(mu, Sigma_y) (Sigma_y
-        likewise), from `start`, else the last solution, else mu.
+        likewise), from `start`, else the last solution, else mu; within the joint
+        limits, or within `bounds` (lower, upper) inside them (a warm start outside
+        them is moved onto them).
 
         Damped (Levenberg-Marquardt) steps on the joint box: a step that would leave it is
         the exact minimiser of the step's quadratic model within the box. With
@@ -276,10 +291,17 @@ class TaskSpaceIk:
         # byte comparison, a fraction of a microsecond).
         key = _key(target_cov)
         if key != self._target_key:
-            target_white = _whitening(target_cov, 3, 'IK target covariance')[0] \
-                @ self._rotation_t
-            whitening[:3, :3] = target_white
-            self._cross_map = CROSS_TENSOR @ target_white.T
+            if type(key) is float and math.isfinite(key) and key > 0.0:
+                # A variance that changes every frame (the controller's target is as
+                # uncertain as its prediction): the unit whitening scaled, no factoring.
+                scale = 1.0 / math.sqrt(key)
+                np.multiply(self._rotation_t, scale, out=whitening[:3, :3])
+                self._cross_map = self._unit_cross_map * scale
+            else:
+                target_white = _whitening(target_cov, 3, 'IK target covariance')[0] \
+                    @ self._rotation_t
+                whitening[:3, :3] = target_white
+                self._cross_map = CROSS_TENSOR @ target_white.T
             self._target_key = key
         key = _key(prior_cov)
         if key != self._prior_key:
@@ -292,14 +314,16 @@ class TaskSpaceIk:
             else self._rotation @ target + self._translation
         (gram, hessian, gradient), spare = self._grams
         stacked, self._stacked = self._stacked, False   # (until this call returns)
-        if start is None and self._last is not None:
+        lower, upper, bounds = self._box(bounds)
+        if start is None and self._last is not None and not _leaves(self._last[1], bounds):
             # The warm start's linearization is still valid; its Jacobian may still be in
             # the stack.
             y, y_list, position, jacobian = self._last
             if not stacked:
                 raw_jacobian[...] = jacobian
         else:
-            y = self._start(start, mean)
+            y = self._start(self._last[0] if start is None and self._last is not None
+                            else start, mean, lower, upper)
             y_list = y.tolist()
             position, jacobian = self._linearize(y)
             raw_jacobian[...] = jacobian
@@ -310,7 +334,7 @@ class TaskSpaceIk:
         cost = gram.item(self._cost_index)           # twice the objective
         # Out of reach: the last target and this start's residual (see the docstring).
         beyond = self._open and math.hypot(*raw_error.tolist()) > self.reach_tolerance
-        kin, eye, bounds, cost_index = self.kinematics, self._eye, self._bounds, self._cost_index
+        kin, eye, cost_index = self.kinematics, self._eye, self._cost_index
         linearize = self._linearize
         cross_map, tolerance = self._cross_map, self.step_tolerance ** 2
         # A step is within 10 % of the undamped one while the damping stays below a tenth
@@ -430,9 +454,11 @@ class TaskSpaceIk:
                           reachable=residual <= self.reach_tolerance, iterations=iterations)
 
 
-def reference_solve(kinematics, target, target_cov, prior_mean, prior_cov, start=None):
+def reference_solve(kinematics, target, target_cov, prior_mean, prior_cov, start=None,
+                    bounds=None):
     """The earlier public approach: scipy L-BFGS-B with finite-difference gradients on the
-    same objective (for the benchmark only; scipy.optimize costs a node 0.3 s to import)."""
+    same objective (for the benchmark only; scipy.optimize costs a node 0.3 s to import),
+    within the joint limits or `bounds` (lower, upper) inside them."""
     from scipy.optimize import minimize
     px = _precision(target_cov, 3, 'IK target covariance')
     py = _precision(prior_cov, kinematics.dof, 'IK prior covariance')
@@ -442,7 +468,11 @@ def reference_solve(kinematics, target, target_cov, prior_mean, prior_cov, start
         error, offset = kinematics.forward(q) - target, q - mean
         return 0.5 * (error @ px @ error + offset @ py @ offset)
 
+    lower, upper = kinematics.lower, kinematics.upper
+    if bounds is not None:
+        lower = np.clip(bounds[0], kinematics.lower, kinematics.upper)
+        upper = np.clip(bounds[1], lower, kinematics.upper)
     x0 = mean if start is None else np.asarray(start, dtype=float)
-    result = minimize(cost, np.clip(x0, kinematics.lower, kinematics.upper), method='L-BFGS-B',
-                      bounds=list(zip(kinematics.lower, kinematics.upper)))
+    result = minimize(cost, np.clip(x0, lower, upper), method='L-BFGS-B',
+                      bounds=list(zip(lower, upper)))
     return result.x

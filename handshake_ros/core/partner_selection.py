@@ -33,6 +33,7 @@ PARTNER_INVALID = 'partner_invalid'  # the partner is here but its joints are un
 REASONS = (NO_BODIES, NO_VALID_BODIES, NO_PARTNER, PARTNER_LOST, PARTNER_INVALID)
 _SPINE_BASE, _SPINE_SHOULDER = UPPER['SpineBase'], UPPER['SpineShoulder']
 _SHOULDER_LEFT, _SHOULDER_RIGHT = UPPER['ShoulderLeft'], UPPER['ShoulderRight']
+_FACING_JOINTS = [_SPINE_BASE, _SHOULDER_LEFT, _SHOULDER_RIGHT, _SPINE_SHOULDER]
 
 
 @dataclass(frozen=True)
@@ -69,23 +70,25 @@ def distance_and_facing(upper_body):
     joints = np.asarray(upper_body, dtype=float)
     if joints.ndim == 2:
         joints = joints[None]
-    base = joints[:, _SPINE_BASE]
-    bx, by = base[:, 0], base[:, 1]
-    distance = np.hypot(bx, by)
-    lateral = joints[:, _SHOULDER_LEFT] - joints[:, _SHOULDER_RIGHT]
-    spine = joints[:, _SPINE_SHOULDER] - base
-    with np.errstate(invalid='ignore'):
+    distances, angles = [], []
+    # In floats, body by body: a frame holds a person or two, and numpy's per-call cost
+    # on (B,) arrays was most of the partner choice (21 against 5 us a frame). Float
+    # arithmetic propagates NaN and inf as numpy's does, without warnings.
+    for base, left, right, top in joints[:, _FACING_JOINTS].tolist():
+        bx, by, bz = base
+        distance = math.hypot(bx, by)
+        lx, ly, lz = left[0] - right[0], left[1] - right[1], left[2] - right[2]
+        sx, sy, sz = top[0] - bx, top[1] - by, top[2] - bz
         # The floor-plane part of lateral x spine, against the direction (-bx, -by) to
         # the robot; atan2 of the 2D cross and dot products is accurate near 0, where
-        # arccos is not. (Written out: np.cross costs more than the rest of the frame.)
-        fx = lateral[:, 1] * spine[:, 2] - lateral[:, 2] * spine[:, 1]
-        fy = lateral[:, 2] * spine[:, 0] - lateral[:, 0] * spine[:, 2]
-        angle = np.abs(np.arctan2(fy * bx - fx * by, -(fx * bx + fy * by)))
-        norms = np.hypot(fx, fy) * distance
-    degenerate = ~np.isfinite(angle) | ~(norms >= 1e-9)
-    angle = np.where(degenerate, math.pi, angle)
-    distance = np.where(np.isfinite(distance), distance, math.inf)
-    return distance, angle
+        # arccos is not.
+        fx, fy = ly * sz - lz * sy, lz * sx - lx * sz
+        angle = abs(math.atan2(fy * bx - fx * by, -(fx * bx + fy * by)))
+        if not (math.isfinite(angle) and math.hypot(fx, fy) * distance >= 1e-9):
+            angle = math.pi
+        distances.append(distance if math.isfinite(distance) else math.inf)
+        angles.append(angle)
+    return np.array(distances), np.array(angles)
 
 
 class PartnerSelector:

@@ -316,6 +316,12 @@ def test_the_bounded_step_is_the_box_constrained_minimiser():
         assert model(step) <= best.fun + 1e-9
         assert all(np.isclose(y[j] + step[j], lower[j]) or np.isclose(y[j] + step[j], upper[j])
                    for j in held)
+        # Started on a face (any joints, those off their bounds ignored), the same minimiser.
+        face = [j for j in range(4) if rng.random() < 0.5]
+        started, _ = _bounded_step(np.linalg.inv(matrix).tolist(),
+                                   (-np.linalg.solve(matrix, gradient)).tolist(), y.tolist(),
+                                   list(zip(lower, upper)), face)
+        assert np.allclose(started, step, atol=1e-9)
 
 
 class PreviousIk(TaskSpaceIk):

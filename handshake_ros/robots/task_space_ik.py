@@ -47,6 +47,9 @@ TRUST_STEP = 0.1
 #: Squared contraction of two undamped steps, |d_k|^2 / |d_k-1|^2, above which the
 #: curvature term is recomputed (a stale term contracts slowly: 0.04 is c = 1/5).
 SLOW_CONTRACTION = 0.04
+#: Distance (rad) to a bound within which a joint still counts as on it (a clipped step
+#: leaves it an ulp or so away).
+FACE_TOLERANCE = 1e-12
 
 
 def _finite(vector):
@@ -133,7 +136,7 @@ def _small_solve(matrix, rhs):
     return solution
 
 
-def _bounded_step(inverse, free_step, y, bounds):
+def _bounded_step(inverse, free_step, y, bounds, face=()):
     """(step, held) as lists: the minimiser d of the quadratic model q(d) = g.d + d.A.d / 2
     over the joint box, lower <= y + d <= upper, given its unconstrained minimiser
     `free_step` x = -A^-1 g and `inverse` A^-1 (a nested list); `held` lists the joints
@@ -141,9 +144,22 @@ def _bounded_step(inverse, free_step, y, bounds):
     bound.) Primal active set: from d = 0 (y is inside), move towards the minimiser with
     the held joints fixed, x + A^-1 E_H w with w = (A^-1)_HH^-1 (t_H - x_H), up to the
     first bound in the way (then hold that joint there), and release the held joint that
-    the model pulls back inside the most (its slope w_j of the wrong sign) until none."""
+    the model pulls back inside the most (its slope w_j of the wrong sign) until none.
+
+    `face`: joints to start held, those of the last step's face that y is still on (within
+    FACE_TOLERANCE of a bound): successive steps of a solve mostly stay on one face, and
+    starting there saves walking to it again. The minimiser is the same (the model is
+    strictly convex); only the path to it is shorter."""
     joints = range(len(free_step))
     step, held, fixed, sides, weights = [0.0] * len(free_step), [], [], [], []
+    for j in face:
+        low, high = bounds[j]
+        if y[j] - low <= FACE_TOLERANCE:
+            held.append(j), fixed.append(low - y[j]), sides.append(1.0)
+        elif high - y[j] <= FACE_TOLERANCE:
+            held.append(j), fixed.append(high - y[j]), sides.append(-1.0)
+    for j, t in zip(held, fixed):
+        step[j] = t
     for _ in range(4 * len(free_step)):
         if not held:
             target = free_step
@@ -208,7 +224,7 @@ class TaskSpaceIk:
         self._linearize = kinematics.root_linearizer()
         # The last solution (y, y as a list, root-frame hand position, Jacobian), whether
         # that Jacobian is still in the stack and whether its target was out of reach.
-        self._last, self._stacked, self._open = None, False, False
+        self._last, self._stacked, self._open, self._face = None, False, False, ()
         n = self._n = kinematics.dof
         rotation = kinematics.base_rotation
         self._rotation = None if np.array_equal(rotation, np.eye(3)) else rotation
@@ -239,7 +255,7 @@ class TaskSpaceIk:
 
     def reset(self):
         """Forget the warm start (a new interaction)."""
-        self._last, self._stacked, self._open = None, False, False
+        self._last, self._stacked, self._open, self._face = None, False, False, ()
 
     def _start(self, start, mean, lower, upper):
         if start is not None:
@@ -344,6 +360,9 @@ class TaskSpaceIk:
         second_order = self.second_order
         curvature, refresh, stacked = None, second_order, True
         damping, iterations, previous, face, previous_face = 0.0, 0, None, None, None
+        # The joints held by the last bounded step, this solve's or the last one's: where
+        # the next bounded step starts (see _bounded_step).
+        hint = self._face
         while iterations < self.max_iterations:
             iterations += 1
             model = hessian
@@ -357,8 +376,8 @@ class TaskSpaceIk:
                     np.negative(solution, out=predictor_step)
                     step_list = predictor_step.tolist()
                     if _leaves([a + b for a, b in zip(y_list, step_list)], bounds):
-                        step_list = _bounded_step(_solve_pd(system, eye).tolist(), step_list,
-                                                  y_list, bounds)[0]
+                        step_list, hint = _bounded_step(_solve_pd(system, eye).tolist(),
+                                                        step_list, y_list, bounds, hint)
                         predictor_step[...] = step_list
                     if math.hypot(*step_list) < TRUST_STEP:
                         # The weight Px e' = Wx^T (r + S d) for that residual e', as its
@@ -391,7 +410,9 @@ class TaskSpaceIk:
             candidate_list = candidate.tolist()
             if _leaves(candidate_list, bounds):
                 step, held = _bounded_step(_solve_pd(system, eye).tolist(),
-                                           [-x for x in solution.tolist()], y_list, bounds)
+                                           [-x for x in solution.tolist()], y_list, bounds,
+                                           hint)
+                hint = held
                 candidate_list = [min(max(value + change, low), high) for value, change,
                                   (low, high) in zip(y_list, step, bounds)]
                 candidate, face = np.array(candidate_list), tuple(sorted(held))
@@ -442,6 +463,7 @@ class TaskSpaceIk:
                 if damping > 1e12 * scale:
                     break
         self._grams = ((gram, hessian, gradient), spare)
+        self._face = tuple(hint)
         self._last, self._stacked = (y, y_list, position, jacobian), stacked
         covariance = _solve_pd(hessian, eye)
         # |f(y) - x*|: the root-frame error, still in the stack if y was linearized last.

@@ -369,6 +369,14 @@ def test_rclpy_backend_sequences_use_the_typecodes_rosidl_setters_accept():
     assert (floats.typecode, list(floats)) == ('f', [0.5, 1.5])
     assert (doubles.typecode, list(doubles)) == ('d', [1.0, 2.0])
     assert all(type(v) is float for v in floats)
+    rows = backend.rows(np.arange(6.0).reshape(3, 2), 'float64')
+    assert [(row.typecode, list(row)) for row in rows] == [('d', [0.0, 1.0]), ('d', [2.0, 3.0]),
+                                                           ('d', [4.0, 5.0])]
+    assert backend.rows(np.zeros((0, 4)), 'float64') == []
+    empty = backend.empty('float64')
+    assert (empty.typecode, len(empty)) == ('d', 0) and empty is not backend.empty('float64')
+    with pytest.raises(WireError, match='2-D'):
+        backend.rows([1.0, 2.0], 'float64')
 
 
 def test_decode_reads_rclpy_style_array_sequences():

@@ -6,7 +6,10 @@ without ROS) and real rclpy messages on a ROS 2 machine. A backend offers:
     message_class(ros_type)       the class, e.g. for 'geometry_msgs/msg/PoseArray'
     make(ros_type, **fields)      an instance; fields left out take the ROS default
     array(values, dtype)          a primitive sequence in the form the backend's setters take
+    rows(matrix, dtype)           one such sequence per row of a 2-D array
+    empty(dtype)                  an empty one
     time(seconds) / duration(seconds)   builtin_interfaces Time / Duration from float seconds
+    durations(seconds)            Durations of a sequence of them
 
 Converters pass every field they mean as a keyword. rosbags dataclasses require all fields,
 so RosbagsBackend fills the rest with the ROS defaults (zero, empty, Quaternion.w = 1) from
@@ -73,6 +76,14 @@ def join_seconds(sec, nanosec):
     return int(sec) + int(nanosec) * 1e-9
 
 
+def _matrix(matrix, dtype):
+    """A fresh 2-D array of `matrix` in the ROS type's dtype."""
+    data = np.array(matrix, dtype=_NUMPY_DTYPES[dtype])
+    if data.ndim != 2:
+        raise WireError(f'expected a 2-D array of rows, got shape {data.shape}')
+    return data
+
+
 def _split_type(ros_type):
     """(package, 'msg', Name) of 'package/msg/Name'; WireError for anything else."""
     parts = str(ros_type).split('/')
@@ -82,15 +93,22 @@ def _split_type(ros_type):
 
 
 class _Backend:
-    """What both backends share: Time and Duration built through make()."""
+    """What both backends share: Time and Duration (every field given, so their classes
+    are called directly: `make` would look up defaults, on a path run per message)."""
 
     def time(self, seconds, field='stamp'):
         sec, nanosec = split_seconds(seconds, field)
-        return self.make('builtin_interfaces/msg/Time', sec=sec, nanosec=nanosec)
+        return self.message_class('builtin_interfaces/msg/Time')(sec=sec, nanosec=nanosec)
 
     def duration(self, seconds, field='duration'):
         sec, nanosec = split_seconds(seconds, field)
-        return self.make('builtin_interfaces/msg/Duration', sec=sec, nanosec=nanosec)
+        return self.message_class('builtin_interfaces/msg/Duration')(sec=sec, nanosec=nanosec)
+
+    def durations(self, seconds, field='durations'):
+        """Durations of a sequence of float seconds; errors name `field`[k]."""
+        duration = self.message_class('builtin_interfaces/msg/Duration')
+        return [duration(sec=sec, nanosec=nanosec) for sec, nanosec in
+                (split_seconds(value, f'{field}[{k}]') for k, value in enumerate(seconds))]
 
     def header(self, stamp, frame_id):
         return self.make('std_msgs/msg/Header', stamp=self.time(stamp), frame_id=str(frame_id))
@@ -112,6 +130,14 @@ class RosbagsBackend(_Backend):
     def array(self, values, dtype):
         """A fresh 1-D numpy array; rosbags' CDR serializer wants these for sequences."""
         return np.array(values, dtype=_NUMPY_DTYPES[dtype]).reshape(-1)
+
+    def rows(self, matrix, dtype):
+        """The rows of a 2-D array as sequences, one fresh array's rows (one conversion
+        for a trajectory's points rather than one per point)."""
+        return list(_matrix(matrix, dtype))
+
+    def empty(self, dtype):
+        return np.empty(0, dtype=_NUMPY_DTYPES[dtype])
 
     def make(self, ros_type, **fields):
         cls = self.message_class(ros_type)
@@ -208,6 +234,18 @@ class RclpyBackend(_Backend):
             raise WireError(f'no array.array type code for ROS type {dtype!r}')
         data = np.ascontiguousarray(np.asarray(values, dtype=_NUMPY_DTYPES[dtype]).reshape(-1))
         return array.array(_ARRAY_TYPECODES[dtype], data.tobytes())
+
+    def rows(self, matrix, dtype):
+        """The rows of a 2-D array as array.array, for a trajectory's points."""
+        if dtype not in _ARRAY_TYPECODES:
+            raise WireError(f'no array.array type code for ROS type {dtype!r}')
+        code = _ARRAY_TYPECODES[dtype]
+        return [array.array(code, row.tobytes()) for row in _matrix(matrix, dtype)]
+
+    def empty(self, dtype):
+        if dtype not in _ARRAY_TYPECODES:
+            raise WireError(f'no array.array type code for ROS type {dtype!r}')
+        return array.array(_ARRAY_TYPECODES[dtype])
 
     def make(self, ros_type, **fields):
         return self.message_class(ros_type)(**fields)

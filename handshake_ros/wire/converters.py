@@ -32,6 +32,8 @@ from handshake_ros.nodes.topics import (JOINT_ANGLES_WITH_SPEED, JOINT_STATE, JO
 from handshake_ros.wire.backend import join_seconds
 from handshake_ros.wire.errors import WireError
 
+JOINT_TRAJECTORY_POINT = 'trajectory_msgs/msg/JointTrajectoryPoint'
+
 NUM_UPPER = len(UPPER_BODY_JOINTS)
 NUM_KINECT = LAYOUTS['kinect_v2']
 NUM_K4ABT = LAYOUTS['k4abt']
@@ -89,6 +91,8 @@ def _array(values, shape, field, allow_nan=False):
                                        for want, got in zip(shape, array.shape)):
         shown = tuple('n' if want is None else want for want in shape)
         raise WireError(f'{field}: expected shape {shown}, got {array.shape}')
+    if math.isfinite(np.add.reduce(array, axis=None)):
+        return array     # a NaN or an infinity anywhere would make the sum one
     bad = np.isinf(array) if allow_nan else ~np.isfinite(array)
     if bad.any():
         where = np.argwhere(bad)[0]
@@ -385,13 +389,14 @@ def decode_joint_states(message):
 # ---------------------------------------------------------------- ArmTrajectory
 
 def _check_times(times, field):
-    if len(times) and times[0] <= 0.0:
-        raise WireError(f'{field}[0]: times must be > 0 s after the stamp, got {times[0]}')
-    steps = np.diff(times)
-    if (steps <= 0.0).any():
-        k = int(np.argmax(steps <= 0.0)) + 1
-        raise WireError(f'{field}[{k}]: times must increase strictly, got {times[k - 1]} '
-                        f'then {times[k]}')
+    """Times > 0 and strictly increasing (in floats: a command holds a few points)."""
+    values = times.tolist()
+    if values and values[0] <= 0.0:
+        raise WireError(f'{field}[0]: times must be > 0 s after the stamp, got {values[0]}')
+    for k in range(1, len(values)):
+        if not values[k] > values[k - 1]:
+            raise WireError(f'{field}[{k}]: times must increase strictly, got '
+                            f'{values[k - 1]} then {values[k]}')
 
 
 def encode_arm_trajectory(value, backend):
@@ -399,19 +404,38 @@ def encode_arm_trajectory(value, backend):
     _check_times(times, 'ArmTrajectory.times')
     names = _names(value.names, None, 'ArmTrajectory.names', '')
     positions = _array(value.positions, (len(times), len(names)), 'ArmTrajectory.positions')
-    points = [backend.make('trajectory_msgs/msg/JointTrajectoryPoint',
-                           positions=backend.array(row, 'float64'),
-                           velocities=backend.array((), 'float64'),
-                           accelerations=backend.array((), 'float64'),
-                           effort=backend.array((), 'float64'),
-                           time_from_start=backend.duration(t, f'ArmTrajectory.times[{k}]'))
-              for k, (t, row) in enumerate(zip(times, positions))]
+    # Every field given: the class called directly (a command per control frame).
+    point, empty = backend.message_class(JOINT_TRAJECTORY_POINT), backend.empty
+    points = [point(positions=row, velocities=empty('float64'),
+                    accelerations=empty('float64'), effort=empty('float64'),
+                    time_from_start=duration)
+              for row, duration in zip(backend.rows(positions, 'float64'),
+                                       backend.durations(times.tolist(),
+                                                         'ArmTrajectory.times'))]
     return backend.make(JOINT_TRAJECTORY, header=_header(backend, value, frame_id=''),
                         joint_names=list(names), points=points)
 
 
 def decode_arm_trajectory(message):
     names = _names(message.joint_names, None, 'joint_names', '')
+    points = message.points
+    # All rows at once; any defect (a ragged, short or non-finite row) is then found and
+    # named by the loop below.
+    try:
+        positions = np.array([point.positions for point in points], dtype=np.float64)
+    except (TypeError, ValueError):
+        positions = None
+    if positions is not None and positions.shape == (len(points), len(names)) \
+            and math.isfinite(np.add.reduce(positions, axis=None)):
+        times = np.array([join_seconds(point.time_from_start.sec,
+                                       point.time_from_start.nanosec) for point in points])
+        _check_times(times, 'points.time_from_start')
+        return ArmTrajectory(stamp=_stamp(message.header), names=names, times=times,
+                             positions=positions.reshape(len(points), len(names)))
+    return _decode_arm_trajectory_by_point(message, names)
+
+
+def _decode_arm_trajectory_by_point(message, names):
     times = np.empty(len(message.points))
     positions = np.empty((len(message.points), len(names)))
     for k, point in enumerate(message.points):

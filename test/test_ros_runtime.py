@@ -163,6 +163,7 @@ def test_a_skeleton_crosses_a_real_topic(make_node):
 
 def test_a_malformed_message_is_counted_and_the_node_keeps_going(make_node):
     from geometry_msgs.msg import Pose, PoseArray
+    from rclpy.serialization import serialize_message
     node = make_node('probe_malformed')
     port = RosPort(node, Probe)
     received = []
@@ -175,6 +176,13 @@ def test_a_malformed_message_is_counted_and_the_node_keeps_going(make_node):
         raw.publish(bad)
         return port.decode_failures.get(topics.SKELETON.name, 0) >= 2
     spin_until(node, counted)
+    # Bytes that are not CDR of the type (cut short), as a broken publisher could send.
+    truncated = bytes(serialize_message(bad))[:40]
+
+    def counted_again():
+        raw.publish(truncated)
+        return port.decode_failures.get(topics.SKELETON.name, 0) >= 4
+    spin_until(node, counted_again)
     assert not received
     publish = port.publisher(topics.SKELETON)
 

@@ -4,6 +4,12 @@ Kept thin on purpose: the node logic lives in the node classes, the message mapp
 `handshake_ros.wire`; this module only declares parameters, makes publishers,
 subscriptions and timers, and runs the Jazzy `main()` idiom. Only the console scripts
 (`ros_entry_points`) import it, so the rest of the package works without ROS.
+
+Messages cross rclpy as CDR bytes (raw subscriptions, bytes published), made and read by
+wire.cdr as in the in-process runtime: going through rclpy's Python message classes
+costs about three times as much per message (a camera frame's PoseArray most:
+`tools/ros_message_cost.py`), and the bytes are the same (test_wire_cdr). The classes
+still give rclpy each topic's type.
 """
 from contextlib import contextmanager
 import math
@@ -24,7 +30,8 @@ import rclpy.time
 from handshake_ros.nodes.registry import node_class
 from handshake_ros.runtimes.port import ParameterError, QOS_RELIABLE, QOS_SENSOR, QOS_STREAM
 from handshake_ros.wire.backend import RclpyBackend
-from handshake_ros.wire.converters import can_decode, decode, encode
+from handshake_ros.wire.cdr import from_cdr, prepare, to_cdr
+from handshake_ros.wire.converters import can_decode
 from handshake_ros.wire.errors import WireError
 
 QOS_PROFILES = {
@@ -157,36 +164,41 @@ class RosPort:
         return spec.check(_plain(spec, value), self._where)
 
     def publisher(self, topic):
-        """publish(value): encodes a domain value with the wire layer and publishes it."""
+        """publish(value): the domain value's CDR bytes (wire.cdr), published raw."""
+        ros_type = topic.ros_type
         with self._topic_name_check(topic):
             publisher = self._node.create_publisher(
                 self._message_class(topic), topic.name, OFFERED_PROFILES[topic.qos])
         self._publishers[topic.name] = publisher
-        backend = self._backend
+        prepare(ros_type)
 
         def publish(value):
             # DDS sends only to matched readers: with none, the message would go nowhere,
             # so it is not built (the skeleton markers cost more than the skeleton).
             if publisher.get_subscription_count():
-                publisher.publish(encode(value, topic.ros_type, backend))
+                publisher.publish(to_cdr(value, ros_type))
         return publish
 
     def subscribe(self, topic, callback):
-        """callback(value) with each decoded message; undecodable ones are counted, not fatal."""
+        """callback(value) with each message's domain value, read from its CDR bytes;
+        undecodable ones are counted, not fatal."""
         if not can_decode(topic.domain_type, topic.ros_type):
             raise ValueError(f'{topic.name}: {topic.domain_type.__name__} as '
                              f'{topic.ros_type} cannot be decoded (display only)')
+        ros_type, domain_type = topic.ros_type, topic.domain_type
+        message_class = self._message_class(topic)
+        prepare(ros_type)       # before the subscription: ready when it is seen
 
-        def on_message(message):
+        def on_message(data):
             try:
-                value = decode(message, topic.ros_type, topic.domain_type)
+                value = from_cdr(data, ros_type, domain_type)
             except ValueError as error:     # WireError is a ValueError
                 self._dropped(topic, error)
                 return
             callback(value)
         with self._topic_name_check(topic):
             return self._node.create_subscription(
-                self._message_class(topic), topic.name, on_message, QOS_PROFILES[topic.qos])
+                message_class, topic.name, on_message, QOS_PROFILES[topic.qos], raw=True)
 
     @contextmanager
     def _topic_name_check(self, topic):

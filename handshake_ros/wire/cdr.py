@@ -23,6 +23,16 @@ def backend():
     return _BACKEND
 
 
+def prepare(ros_type):
+    """Generate the type's (de)serializers now: rosbags does it on first use, tens of ms
+    per type (plus ~0.1 s for the store), long enough for a node's first camera frames to
+    be overwritten in a keep-last queue."""
+    typestore = jazzy_typestore()
+    if ros_type not in typestore.types:
+        raise WireError(f'unknown message type {ros_type!r} (not in the typestore)')
+    typestore.get_msgdef(ros_type)
+
+
 def serialize(message, ros_type):
     """CDR bytes of a rosbags message object."""
     try:

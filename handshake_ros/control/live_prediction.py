@@ -81,14 +81,20 @@ class LivePrediction:
         frames = list(self._buffer) or [(onset, joints)]
         standing = [j for t, j in frames if t <= onset] or [frames[0][1]]
         self._frame = estimate_body_frame(np.array(standing[-10:]))
+        predicted = None
         for t, frame_joints in frames:
             if t >= onset:
-                self._predicted = self._lstm_step(t, frame_joints)
+                predicted = self._lstm_body_step(t, frame_joints)
         self._buffer.clear()
-        if self._predicted is None:     # every frame since the onset had joints missing
-            self._predicted = joints[HAND].copy()
+        # Only the newest prediction is used: back in the base frame once.
+        self._predicted = (joints[HAND].copy() if predicted is None   # every frame since
+                           else self._frame.from_body(predicted))     # had joints missing
 
     def _lstm_step(self, stamp, joints):
+        return self._frame.from_body(self._lstm_body_step(stamp, joints))
+
+    def _lstm_body_step(self, stamp, joints):
+        """The LSTM's step on one frame: its prediction in the partner's body frame."""
         elapsed = (1.0 if self._last_stamp is None
                    else (stamp - self._last_stamp) / TRAINING_FRAME_PERIOD_S)
         if not elapsed > 0:     # a repeated stamp, or one that went back: say one period
@@ -96,4 +102,4 @@ class LivePrediction:
         # A camera faster than 4x the training rate is taken as 4x (a bounded step).
         elapsed = max(elapsed, MIN_ELAPSED_FRAMES)
         self._last_stamp = stamp
-        return self._frame.from_body(self._lstm.step(self._frame.to_body(joints), elapsed))
+        return self._lstm.step(self._frame.to_body(joints), elapsed)

@@ -5,6 +5,7 @@ to be estimated robustly: from the median joint positions of several frames, not
 from one noisy frame.
 """
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -30,19 +31,31 @@ class BodyFrame:
         return np.asarray(points, dtype=float) @ self.rotation.T + self.origin
 
 
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
 def body_axes(spine_base, spine_shoulder, shoulder_left, shoulder_right):
-    """Orthonormal right-handed axes (x forward, y left, z up) from four joints."""
-    y = np.asarray(shoulder_left, float) - np.asarray(shoulder_right, float)
-    spine = np.asarray(spine_shoulder, float) - np.asarray(spine_base, float)
-    x = np.cross(y, spine)
+    """Orthonormal right-handed axes (x forward, y left, z up) from four joints.
+
+    In plain floats: on 3-vectors numpy's cross and norm cost microseconds a call."""
+    left, right = np.asarray(shoulder_left, float), np.asarray(shoulder_right, float)
+    top, bottom = np.asarray(spine_shoulder, float), np.asarray(spine_base, float)
+    y = [a - b for a, b in zip(left.tolist(), right.tolist())]
+    spine = [a - b for a, b in zip(top.tolist(), bottom.tolist())]
+    x = list(_cross(y, spine))
     for name, v in (('shoulder axis', y), ('spine', spine), ('forward axis', x)):
-        if not np.all(np.isfinite(v)) or np.linalg.norm(v) < 1e-6:
-            raise ValueError(f'cannot build a body frame: degenerate {name} {v}')
-    x = x / np.linalg.norm(x)
-    y = y - x * (x @ y)
-    y = y / np.linalg.norm(y)
-    z = np.cross(x, y)
-    return np.column_stack([x, y, z])
+        length = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        if not math.isfinite(length) or length < 1e-6:
+            raise ValueError(f'cannot build a body frame: degenerate {name} {np.array(v)}')
+    length = math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
+    x = [value / length for value in x]
+    along = x[0] * y[0] + x[1] * y[1] + x[2] * y[2]
+    y = [b - a * along for a, b in zip(x, y)]
+    length = math.sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2])
+    y = [value / length for value in y]
+    z = _cross(x, y)
+    return np.array([x, y, z]).T.copy()
 
 
 def estimate_body_frame(upper_body, window=DEFAULT_FRAME_WINDOW):

@@ -29,6 +29,7 @@ from collections import deque
 
 import numpy as np
 
+from handshake_ros.core.column_median import column_median
 from handshake_ros.core.kinect_joints import UPPER
 
 _JOINTS = [UPPER[n] for n in ('ShoulderRight', 'ElbowRight', 'WristRight', 'HandRight',
@@ -92,8 +93,8 @@ class HeldOutHand:
         if len(self._frames) < 2 * self.block or not self._near(used):
             return False
         frames = np.array(self._frames)
-        before = np.median(frames[:self.block], axis=0)
-        shoulder, elbow, wrist, hand, spine = np.median(frames[self.block:], axis=0)
+        before = column_median(frames[:self.block])
+        shoulder, elbow, wrist, hand, spine = column_median(frames[self.block:])
         arm = (np.linalg.norm(elbow - shoulder) + np.linalg.norm(wrist - elbow)
                + np.linalg.norm(hand - wrist))
         towards = -spine[:2]

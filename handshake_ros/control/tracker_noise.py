@@ -35,6 +35,8 @@ hand (a forearm is 25-30 cm long) and the test would wait for motions of half a 
 """
 import numpy as np
 
+from handshake_ros.core.column_median import column_median
+
 #: Frames of the centred running mean the residuals are taken from (1/6 s at 30 fps).
 RUNNING_FRAMES = 5
 FLOOR_M = 0.005
@@ -141,11 +143,11 @@ class TrackerNoise:
     def _estimate(self):
         sigma = self.prior
         if self._count:
-            sigma = _interval_rule(self.prior, self._residual_sigma * np.median(
-                self._residuals[:self._count], axis=0), self._count, RAISE_Z)
+            sigma = _interval_rule(self.prior, self._residual_sigma * column_median(
+                self._residuals[:self._count]), self._count, RAISE_Z)
         if self._count < PRIOR_FRAMES and self._second_count >= 3:
-            quick = _interval_rule(self.prior, self._second_sigma * np.median(
-                self._seconds[:self._second_count], axis=0), self._second_count, QUICK_Z)
+            quick = _interval_rule(self.prior, self._second_sigma * column_median(
+                self._seconds[:self._second_count]), self._second_count, QUICK_Z)
             sigma = np.maximum(sigma, quick)
         return np.clip(sigma, self.floor, self.ceiling)
 

@@ -71,16 +71,28 @@ def progress_phase(start, current, final):
 
 
 def _clamped_horizon(plan, current, profile, period):
-    """Clamp a planned horizon (H, n) to the joint limits and velocity limits."""
-    step = profile.max_velocity * period
-    lower, upper = profile.lower, profile.upper
-    out = np.empty_like(plan)
-    # np.minimum(np.maximum(...)) is np.clip without its wrapper (a few us a call here).
-    previous = np.minimum(np.maximum(current, lower), upper)
-    for k, point in enumerate(plan):
-        point = np.minimum(np.maximum(point, previous - step), previous + step)
-        previous = out[k] = np.minimum(np.maximum(point, lower), upper)
-    return out
+    """Clamp a planned horizon (H, n) to the joint limits and velocity limits.
+
+    In plain floats, point by point (each point's limits depend on the one before): four
+    numpy calls per point cost more than the arithmetic. The plan (`_command` replaces a
+    non-finite one) and `current` (a checked state or a command) are finite, so the
+    comparisons clamp as np.clip would."""
+    steps = (profile.max_velocity * period).tolist()
+    lows, highs = profile.lower.tolist(), profile.upper.tolist()
+    previous = [low if value < low else high if value > high else value
+                for value, low, high in zip(np.asarray(current, float).tolist(), lows, highs)]
+    rows = []
+    for point in np.asarray(plan, float).tolist():
+        row = []
+        for value, before, step, low, high in zip(point, previous, steps, lows, highs):
+            if before - step > low:
+                low = before - step
+            if before + step < high:
+                high = before + step
+            row.append(low if value < low else high if value > high else value)
+        rows.append(row)
+        previous = row
+    return np.array(rows, dtype=float).reshape(np.shape(plan))
 
 
 class _ControllerBase:

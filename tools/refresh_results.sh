@@ -40,5 +40,6 @@ if python -c 'import rclpy' 2> /dev/null; then
   python tools/ros_latency.py --frames 1000 --json results/ros_latency.json > /dev/null
   python tools/ros_latency.py --frames 1000 --composed \
     --json results/ros_latency_composed.json > /dev/null
+  python tools/ros_message_cost.py --json results/ros_message_cost.json > /dev/null
 fi
 handshake results

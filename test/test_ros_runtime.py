@@ -22,6 +22,8 @@ from handshake_ros.core.messages import Skeleton  # noqa: E402
 from handshake_ros.nodes import topics  # noqa: E402
 from handshake_ros.runtimes.port import ParameterError, ParameterSpec  # noqa: E402
 from handshake_ros.runtimes.ros_runtime import RosPort  # noqa: E402
+from handshake_ros.wire.backend import RclpyBackend  # noqa: E402
+from handshake_ros.wire.converters import encode  # noqa: E402
 
 WAIT_S = 10.0
 
@@ -184,12 +186,16 @@ def test_a_malformed_message_is_counted_and_the_node_keeps_going(make_node):
         return port.decode_failures.get(topics.SKELETON.name, 0) >= 4
     spin_until(node, counted_again)
     assert not received
-    publish = port.publisher(topics.SKELETON)
+    # A good message from an ordinary rclpy publisher (Fast CDR's bytes) is read as ours.
+    sent = skeleton()
+    good = encode(sent, topics.SKELETON.ros_type, RclpyBackend())
 
     def arrived():
-        publish(skeleton())
+        raw.publish(good)
         return bool(received)
     spin_until(node, arrived)
+    np.testing.assert_array_equal(received[0].joints, sent.joints)
+    assert received[0].stamp == pytest.approx(sent.stamp, abs=1e-9)
 
 
 def test_timer_clock_and_every_log_level(make_node):

@@ -1,6 +1,7 @@
 """Converters at message level: every (domain, ROS type) pair, layouts and field errors."""
 import array
 import dataclasses
+import warnings
 
 import numpy as np
 import pytest
@@ -412,3 +413,13 @@ def test_points_poses_and_colours_built_directly_equal_the_generic_make():
     colours = [(0.2, 0.6, 1.0, 1.0), (1.0, 0.3, 0.1, 1.0)]
     assert _colours(backend, colours) == [
         backend.make('std_msgs/msg/ColorRGBA', r=r, g=g, b=b, a=a) for r, g, b, a in colours]
+
+
+def test_huge_finite_values_pass_without_warnings():
+    """The finiteness checks neither overflow nor warn on values near float64's largest."""
+    value = ArmTrajectory(stamp=1.0, names=('a', 'b'), times=np.array([0.1, 0.2]),
+                          positions=np.full((2, 2), 1e308))
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        decoded = decode(encode(value, JOINT_TRAJECTORY, BACKEND), JOINT_TRAJECTORY)
+    np.testing.assert_array_equal(decoded.positions, value.positions)

@@ -91,8 +91,8 @@ def _array(values, shape, field, allow_nan=False):
                                        for want, got in zip(shape, array.shape)):
         shown = tuple('n' if want is None else want for want in shape)
         raise WireError(f'{field}: expected shape {shown}, got {array.shape}')
-    if math.isfinite(np.add.reduce(array, axis=None)):
-        return array     # a NaN or an infinity anywhere would make the sum one
+    if np.logical_and.reduce(np.isfinite(array), axis=None):
+        return array     # the usual case, in two calls
     bad = np.isinf(array) if allow_nan else ~np.isfinite(array)
     if bad.any():
         where = np.argwhere(bad)[0]
@@ -426,7 +426,7 @@ def decode_arm_trajectory(message):
     except (TypeError, ValueError):
         positions = None
     if positions is not None and positions.shape == (len(points), len(names)) \
-            and math.isfinite(np.add.reduce(positions, axis=None)):
+            and np.logical_and.reduce(np.isfinite(positions), axis=None):
         times = np.array([join_seconds(point.time_from_start.sec,
                                        point.time_from_start.nanosec) for point in points])
         _check_times(times, 'points.time_from_start')

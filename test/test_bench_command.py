@@ -16,7 +16,7 @@ from handshake_ros.dataset.extraction import ExtractionSettings
 from handshake_ros.synth.corpus import SynthSettings, write_corpus
 
 STAGE_NAMES = ('lstm_step', 'blending', 'ik', 'conditioning', 'other', 'total_reaching',
-               'graph_step', 'graph_skeleton_ingest', 'graph_hand_predictor',
+               'onset_frame', 'graph_step', 'graph_skeleton_ingest', 'graph_hand_predictor',
                'graph_promp_conditioner', 'reference_lstm_step', 'reference_ik',
                'reference_conditioning', 'lstm_step_numpy', 'fit_200x4',
                'ik_reference_lbfgsb_pepper', 'condition_shipped_promp')
@@ -67,6 +67,8 @@ def test_bench_sees_every_frame_and_both_approaches_agree(bench):
     assert bench['reference']['max_command_difference_rad'] < 0.1
     assert 0 < bench['input']['reaching_share'] < 1
     assert bench['input']['interactions'] >= 1
+    # One onset frame per reach begun in the timed frames.
+    assert 1 <= bench['stages']['onset_frame']['frames'] <= bench['input']['interactions']
 
 
 def test_bench_refuses_bad_options(tmp_path, capsys):

@@ -11,7 +11,8 @@ Three measurements on those frames, single-threaded:
 - the bare pipeline (`ReachingPipeline`): what hand_predictor and promp_conditioner
   compute per frame, `LivePrediction.step` (onset, body frame, LSTM step, blending) then
   `ReachingController.step` (onset, blending, IK, conditioning, clamps), the arm
-  following its commands exactly. One pass times the whole step per frame (`total`);
+  following its commands exactly. One pass times the whole step per frame (`total`;
+  `onset_frame` over the first frame of each reach, an interaction's slowest);
   a second, identical pass times the stages by wrapping the real functions (the LSTM
   step, `blend_target`, `TaskSpaceIk.solve`, `ProMP.conditioned_mean` and the
   evaluations of the mean it returns; the rest of the velocity-aware timing and of the
@@ -387,6 +388,10 @@ def benchmark_pipeline(model, promp, profile, episodes, frames=10000,
               for k, name in enumerate(STAGES)}
     stages['other'] = percentiles(np.maximum(totals - stage_ns.sum(axis=1), 0.0))
     stages['total_reaching'] = percentiles(totals[reaching])
+    # The first reaching frame of each interaction: the onset, its slowest frame.
+    new_interaction = np.array([new for new, _, _ in stream[warmup:]], dtype=bool)
+    before = np.concatenate([[False], reaching[:-1]]) & ~new_interaction
+    stages['onset_frame'] = percentiles(totals[reaching & ~before])
     stages.update({f'reference_{name}': percentiles(ref_ns[ref_ran[:, k], k])
                    for k, name in enumerate(STAGES)})
     stages['reference_total_reaching'] = percentiles(ref_totals[ref_reaching])

@@ -193,7 +193,7 @@ def _print_table(stages, groups):
 
 def _stage_groups(stages):
     """The bare controller's stages and the reference's, in the order of the tables."""
-    return (('pipeline', (*stages, 'other', 'total_reaching')),
+    return (('pipeline', (*stages, 'other', 'total_reaching', 'onset_frame')),
             ('reference', (*(f'reference_{s}' for s in stages), 'reference_total_reaching')))
 
 

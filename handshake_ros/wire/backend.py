@@ -1,7 +1,8 @@
 """Message backends: the converters build messages through one of these, never directly.
 
-The same converter code then yields rosbags dataclasses here (tested through CDR bytes
-without ROS) and real rclpy messages on a ROS 2 machine. A backend offers:
+The same converter code then yields rosbags dataclasses (what both runtimes turn into CDR
+bytes: the ros runtime hands rclpy bytes) or real rclpy messages (for a tool or test that
+talks to the graph through rclpy's own classes). A backend offers:
 
     message_class(ros_type)       the class, e.g. for 'geometry_msgs/msg/PoseArray'
     make(ros_type, **fields)      an instance; fields left out take the ROS default

@@ -1,7 +1,8 @@
 """Domain values <-> CDR bytes, the exact payload rclpy publishes and rosbag2 stores.
 
-The in-process runtime sends every message through these, so what its tests exercise is
-what crosses DDS on a ROS machine (rosbags' Jazzy typestore, little-endian CDR).
+Both runtimes send every message through these (the ros runtime hands rclpy the bytes),
+so what the in-process tests exercise is what crosses DDS on a ROS machine (rosbags'
+Jazzy typestore, little-endian CDR).
 """
 import struct
 

@@ -202,10 +202,12 @@ class ProximityIds:
             if ids[b] is None and track_id not in used:
                 ids[b] = track_id
                 used.add(track_id)
+        near = {b for _, _, b in pairs}      # each within a finite distance of a track
         for b, body in enumerate(bodies):
             if ids[b] is None:
                 ids[b] = self._next_id
                 self._next_id += 1
-            if np.isfinite(body).all(axis=1).any():
+            # A finite distance needs a joint finite in both frames.
+            if b in near or np.isfinite(body).all(axis=1).any():
                 self._tracks[ids[b]] = (stamp, body.copy())
         return tuple(ids)

@@ -205,8 +205,12 @@ class SkeletonIngest:
         rotation, translation = extrinsic
         # Checked in the camera frame: the rotation would smear an inf into NaNs.
         body_reasons = [fv.check_joints(joints) for joints in camera]
-        with np.errstate(invalid='ignore'):
-            base = camera @ np.asarray(rotation, float).T + np.asarray(translation, float)
+        rotation, translation = np.asarray(rotation, float), np.asarray(translation, float)
+        if any(body_reasons):
+            with np.errstate(invalid='ignore'):     # an inf times 0 in the product
+                base = camera @ rotation.T + translation
+        else:
+            base = camera @ rotation.T + translation
         selection = self.selector.update(stamp, body_ids, base,
                                          [r is None for r in body_reasons])
         if selection.index is None:

@@ -16,14 +16,13 @@ import argparse
 from pathlib import Path
 import sys
 import tempfile
-import time
 
-import numpy as np
 from rclpy.serialization import deserialize_message, serialize_message
 
 from handshake_ros.benchmarks.pipeline import looped_graph, single_threaded, \
     synthetic_recordings
 from handshake_ros.benchmarks.report import write_report
+from handshake_ros.core.latency import time_call
 from handshake_ros.robots.robot_profile import load_profile
 from handshake_ros.wire.backend import RclpyBackend
 from handshake_ros.wire.cdr import from_cdr, to_cdr
@@ -52,14 +51,7 @@ def graph_messages(robot='pepper'):
 
 
 def p50_us(call, repeats):
-    call()
-    samples = np.empty(repeats)
-    clock = time.perf_counter_ns
-    for k in range(repeats):
-        start = clock()
-        call()
-        samples[k] = clock() - start
-    return round(float(np.percentile(samples, 50)) / 1000.0, 1)
+    return round(time_call(call, repeats, warmup=1)['p50_us'], 1)
 
 
 def measure(repeats=2000, robot='pepper'):

@@ -14,6 +14,7 @@ the responder of a replayed NTU file (`responder_recording`), or with `use_tf` t
 tree (port.lookup_transform: tf2 on ROS, static transforms in the in-process runtime).
 A caller may also pass its own `extrinsic_provider`.
 """
+from contextlib import nullcontext
 import math
 
 import numpy as np
@@ -205,12 +206,9 @@ class SkeletonIngest:
         rotation, translation = extrinsic
         # Checked in the camera frame: the rotation would smear an inf into NaNs.
         body_reasons = [fv.check_joints(joints) for joints in camera]
-        rotation, translation = np.asarray(rotation, float), np.asarray(translation, float)
-        if any(body_reasons):
-            with np.errstate(invalid='ignore'):     # an inf times 0 in the product
-                base = camera @ rotation.T + translation
-        else:
-            base = camera @ rotation.T + translation
+        # An inf times 0 in the product warns; errstate costs microseconds, so only then.
+        with np.errstate(invalid='ignore') if any(body_reasons) else nullcontext():
+            base = camera @ np.asarray(rotation, float).T + np.asarray(translation, float)
         selection = self.selector.update(stamp, body_ids, base,
                                          [r is None for r in body_reasons])
         if selection.index is None:

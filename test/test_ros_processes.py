@@ -305,7 +305,14 @@ def test_replay_drives_the_robot_within_its_limits_like_the_in_process_graph(
           f'at the arrival, judged {lag:.3f} s later), in-process '
           f'{inprocess["final_error_m"]:.4f} m; {len(commands)} commands for '
           f'{pepper.published} frames; ready s {pepper.ready_s}')
-    assert ros < inprocess['final_error_m'] + 0.01
+    late = [arrival - command.stamp for arrival, command in
+            pepper.probe.heard[topics.ARM_COMMAND.name]]
+    print(f'command arrival after its stamp: median {np.median(late):.3f} s, '
+          f'max {max(late):.3f} s')
+    # What the nodes on the way said (drops, stale commands held), should it fail.
+    said = {name: pepper.nodes[name].output for name in
+            ('promp_conditioner', 'pepper_bridge', 'fake_robot') if name in pepper.nodes}
+    assert ros < inprocess['final_error_m'] + 0.01, said
     assert inprocess['frames'] == pepper.published
 
 

@@ -138,6 +138,12 @@ def test_conditioner_pairs_by_stamp_and_needs_a_joint_state(graph):
     assert np.all(command.positions <= profile.upper) and np.all(command.positions >=
                                                                  profile.lower)
     np.testing.assert_allclose(command.positions[0], profile.rest, atol=1e-9)   # at rest
+    # The posture the command starts from at 0, then the horizon a frame apart: a guard
+    # follows the plan whatever the phase of its tick (test_robot_bridges).
+    sent = node.last_command
+    np.testing.assert_allclose(command.times, np.arange(len(sent.horizon) + 1) / 30,
+                               atol=1e-9)
+    np.testing.assert_array_equal(command.positions, np.vstack([sent.start, sent.horizon]))
     bad = person.copy()
     bad[0] = np.inf
     graph.wire = False    # the wire refuses inf; a value handed over in-process is not checked

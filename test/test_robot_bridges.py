@@ -227,3 +227,35 @@ def test_a_zero_stamp_trajectory_starts_when_it_arrives():
     g.accept(ArmTrajectory(0.0, ('a', 'b'), np.array([0.1, 0.2]),
                            np.array([[0.1, 0.0], [0.3, 0.0]])), 5.0)
     np.testing.assert_allclose(g.setpoint(5.1, np.zeros(2), period=0.1), [0.1, 0.0])
+
+
+def _ramp_lag(phase, with_start, period=1 / 30, speed=0.5):
+    """How far (s) the guard's setpoint ends behind a ramp that a stream of horizon
+    commands plans, one command per period, the guard ticking `phase` periods after
+    each command arrives."""
+    g = guard()
+    plan = (lambda t: -0.9 + speed * t)
+    first = 0 if with_start else 1
+    lags = []
+    for k in range(90):
+        stamp = k * period
+        times = np.arange(first, 5) * period
+        assert g.accept(ArmTrajectory(stamp, ('a', 'b'), times,
+                                      np.array([[plan(stamp + t), 0.0] for t in times])),
+                        stamp) is None
+        now = stamp + phase * period
+        setpoint = g.setpoint(now, np.array([plan(0.0), 0.0]), period)
+        lags.append((plan(now) - setpoint[0]) / speed)
+    return max(lags[30:])
+
+
+@pytest.mark.parametrize('phase', [0.01, 0.3, 0.99])
+def test_a_stream_starting_each_command_at_its_own_posture_is_followed_at_any_phase(phase):
+    # promp_conditioner's commands: the posture planned for the stamp at 0, then the
+    # horizon. The guard follows the plan itself, wherever its tick falls in the frame.
+    assert _ramp_lag(phase, with_start=True) < 1e-9
+    # Without the point at 0 each command starts from the posture the guard held, and a
+    # tick just after each command moved only that share of a frame's way every frame:
+    # the arm fell many frames behind (the cause of a flaky process test, 2.5 cm late).
+    if phase < 0.05:
+        assert _ramp_lag(phase, with_start=False) > 10 / 30

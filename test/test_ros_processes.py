@@ -292,13 +292,13 @@ def test_replay_drives_the_robot_within_its_limits_like_the_in_process_graph(
     inprocess = replay_recording(recording, 'pepper', default_parameters_file(), {
         'skeleton_ingest': {'responder_recording': str(recording)},
         'skeleton_replay': LAUNCH_REPLAY_OVERRIDES})
-    # Same nodes and inputs; over ROS the fake robot and the bridge tick on the wall
-    # clock, not in step with the camera, and each hop adds its lag. At the arrival the
-    # arm is still closing in fast, so the lag shows: on a quiet machine commands came
-    # about 0.04 s behind their stamps and the arm was 0.4-0.7 cm further than
-    # in-process; a busy CI run measured 1.5 cm. So the ROS arm is judged the lag
-    # measured in this run (plus a control period) after the arrival, and must be no
-    # more than 1 cm worse than in-process (it is often better by then).
+    # Same nodes and inputs; over ROS the fake robot ticks on the wall clock, not in
+    # step with the camera, and each hop adds its lag. At the arrival the arm is still
+    # closing in fast, so the lag shows: the ROS arm is judged the lag measured in this
+    # run (the commands' arrival after their stamps, plus a control period) after the
+    # arrival, and must be no more than 1 cm worse than in-process. (While a command's
+    # first point lay a frame ahead, a fake robot that ticked just after each command fell
+    # several frames behind: 2.1-5.1 cm in about one run in eight.)
     lag = command_lag_s(pepper) + 1.0 / profile.control_rate
     ros = final_error(pepper, recording, profile, lag)
     print(f'final error: ROS {ros:.4f} m ({final_error(pepper, recording, profile):.4f} '

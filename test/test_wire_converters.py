@@ -301,6 +301,13 @@ def test_trajectory_fields_and_checks():
     with pytest.raises(WireError, match=r'ArmTrajectory.positions: expected shape \(2, 2\)'):
         encode(dataclasses.replace(value, positions=np.zeros((2, 3))), JOINT_TRAJECTORY,
                BACKEND)
+    # A first point at 0 is where the trajectory starts (as MoveIt sends); before 0 is not.
+    starting = dataclasses.replace(value, times=np.array([0.0, 1.25]))
+    np.testing.assert_array_equal(
+        decode(encode(starting, JOINT_TRAJECTORY, BACKEND), JOINT_TRAJECTORY).times, [0, 1.25])
+    with pytest.raises(WireError, match=r'times\[0\]: times must be >= 0 s'):
+        encode(dataclasses.replace(value, times=np.array([-0.5, 1.25])), JOINT_TRAJECTORY,
+               BACKEND)
 
 
 def test_joint_angles_fields_and_checks():

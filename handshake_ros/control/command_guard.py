@@ -6,12 +6,15 @@ wrong shape, a stamp too old, too far ahead or older than the command in force).
 Staleness is judged by the command's own stamp, not by when it arrived: a command
 computed from old data is old however late the network delivered it. A zero stamp
 means "start on arrival" (the JointTrajectory convention). Before its stamp a
-command does nothing; from its stamp it runs from the posture held then towards its
-points at their times. Each control tick asks for the setpoint at that time: the
-trajectory interpolated in time, clamped to the position limits and to what the
-velocity limits allow from the previous setpoint. With no fresh command the arm
-holds its last safe setpoint - for a robot that is not backdrivable that is the safe
-thing to do.
+command does nothing; from its stamp it runs towards its points at their times, from
+its first point when that is at time 0, else from the posture held then. A stream of
+commands should give each its own posture at time 0 (promp_conditioner does): one
+whose first point lies a frame ahead is re-started every frame from wherever the last
+tick got to, and a guard ticking just after each command then lags the arm by many
+frames. Each control tick asks for the setpoint at that time: the trajectory
+interpolated in time, clamped to the position limits and to what the velocity limits
+allow from the previous setpoint. With no fresh command the arm holds its last safe
+setpoint - for a robot that is not backdrivable that is the safe thing to do.
 """
 import numpy as np
 
@@ -82,9 +85,11 @@ class CommandGuard:
     def _wanted(self, now, hold):
         if self.stale(now) or now < self._start:
             return hold
-        start_posture = self._from if self._from is not None else hold
-        times = np.concatenate([[self._start], self._times])
-        points = np.vstack([start_posture[None], self._points])
+        times, points = self._times, self._points
+        if times[0] > self._start:      # no point at time 0: from the posture held
+            start_posture = self._from if self._from is not None else hold
+            times = np.concatenate([[self._start], times])
+            points = np.vstack([start_posture[None], points])
         return np.array([np.interp(now, times, points[:, j])
                          for j in range(len(self.names))])
 

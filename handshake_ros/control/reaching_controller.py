@@ -38,6 +38,7 @@ from handshake_ros.control.motion_onset import MotionOnsetDetector
 from handshake_ros.control.reachable_bounds import reachable_bounds
 from handshake_ros.control.target_blending import blend_target
 from handshake_ros.control.time_scaling import horizon_phases
+from handshake_ros.core.messages import ArmTrajectory
 from handshake_ros.core.min_jerk import min_jerk
 from handshake_ros.robots.task_space_ik import TaskSpaceIk
 
@@ -51,7 +52,15 @@ class JointCommand:
     phase: float              # 0 before onset
     target: np.ndarray        # (3,) blended target (NaN before onset)
     reaching: bool
-    start: np.ndarray = None  # (n,) the posture the horizon starts from, at `time`
+    start: np.ndarray         # (n,) the posture the horizon starts from, at `time`
+
+    def trajectory(self, stamp, time):
+        """The command as sent, stamped `stamp`: its start posture at 0, then the
+        horizon at its times after the frame's `time`. With its own start the command
+        is the planned path itself, which a guard follows whatever the phase of its
+        tick against the frames (control/command_guard.py)."""
+        return ArmTrajectory(stamp, self.names, np.concatenate([[0.0], self.times - time]),
+                             np.vstack([self.start[None], self.horizon]))
 
 
 _GRID = np.linspace(0.0, 1.0, 201)

@@ -32,7 +32,6 @@ from handshake_ros.control.command_guard import CommandGuard
 from handshake_ros.control.live_prediction import LivePrediction
 from handshake_ros.control.reaching_controller import ReachingController
 from handshake_ros.core.kinect_joints import UPPER
-from handshake_ros.core.messages import ArmTrajectory
 from handshake_ros.core.progress import progress_bar
 from handshake_ros.core.promp import ProMP
 from handshake_ros.learning.hand_predictor import load_predictor
@@ -126,8 +125,7 @@ def run_stream(stamps, joints, profile, model, promp):
         for key, value in zip(('non_finite', 'command_outside', 'command_too_fast'),
                               _command_violations(command, stamp, profile)):
             counts[key] += value
-        guard.accept(ArmTrajectory(stamp, command.names, command.times - stamp,
-                                   command.horizon), stamp)
+        guard.accept(command.trajectory(stamp, stamp), stamp)
         # The guard ticks a control period after the frame, on its own clock: after a
         # stamp that went back its time still runs forward.
         now = stamp + period if last_tick is None else max(stamp + period,

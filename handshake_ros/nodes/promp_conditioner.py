@@ -4,7 +4,8 @@ It pairs each partner skeleton (the tracked hand) with the prediction stamped th
 (messages may arrive in either order), takes the latest /joint_states of the arm and
 runs one ReachingController step (task-space conditioning by IK at the final phase,
 joint-space conditioning on the current state, limits and velocity clamps). The
-command goes out as a JointTrajectory of the short horizon in the robot's joint names.
+command goes out as a JointTrajectory in the robot's joint names: the posture it starts
+from at time 0, then the short horizon.
 A frame with no fresh joint state is dropped: without knowing where the arm is, no
 command is safe.
 """
@@ -16,7 +17,6 @@ from handshake_ros.control.interaction_watch import InteractionWatch, LATE, NEW
 from handshake_ros.control.reaching_controller import (ControllerSettings, make_controller,
                                                        METHODS)
 from handshake_ros.core.kinect_joints import UPPER
-from handshake_ros.core.messages import ArmTrajectory
 from handshake_ros.core.promp import ProMP
 from handshake_ros.core.throttled_log import DropCounter
 from handshake_ros.nodes import shared_parameters as shared
@@ -210,5 +210,4 @@ class PrompConditioner:
             self.drops.drop('controller', str(error))
             return
         self.last_command = command
-        self._publish(ArmTrajectory(now, command.names, command.times - stamp,
-                                    command.horizon))
+        self._publish(command.trajectory(now, stamp))

@@ -389,10 +389,12 @@ def decode_joint_states(message):
 # ---------------------------------------------------------------- ArmTrajectory
 
 def _check_times(times, field):
-    """Times > 0 and strictly increasing (in floats: a command holds a few points)."""
+    """Times >= 0 and strictly increasing (in floats: a command holds a few points). A
+    first point at 0 is where the trajectory starts (MoveIt's start with the current
+    state; promp_conditioner's with the posture it planned for the stamp)."""
     values = times.tolist()
-    if values and values[0] <= 0.0:
-        raise WireError(f'{field}[0]: times must be > 0 s after the stamp, got {values[0]}')
+    if values and not values[0] >= 0.0:
+        raise WireError(f'{field}[0]: times must be >= 0 s after the stamp, got {values[0]}')
     for k in range(1, len(values)):
         if not values[k] > values[k - 1]:
             raise WireError(f'{field}[{k}]: times must increase strictly, got '

@@ -9,7 +9,8 @@ from handshake_ros.core.messages import (ArmTrajectory, CameraBodies, HandPoint,
                                          JointStates, Skeleton)
 from handshake_ros.nodes.topics import (JOINT_ANGLES_WITH_SPEED, JOINT_STATE, JOINT_TRAJECTORY,
                                         MARKER_ARRAY, POINT_STAMPED, POSE_ARRAY)
-from handshake_ros.wire.cdr import deserialize, from_cdr, to_cdr
+from handshake_ros.wire import pose_array_cdr
+from handshake_ros.wire.cdr import backend, deserialize, from_cdr, serialize, to_cdr
 from handshake_ros.wire.converters import CODECS, decode, encode
 from handshake_ros.wire.errors import WireError
 from handshake_ros.wire.typestore import EXTRA_TYPES, jazzy_typestore, message_text
@@ -90,6 +91,38 @@ def test_skeleton_bytes_deserialize_to_a_pose_array_with_the_hand_at_index_11():
     assert message.poses[0].orientation.w == 1.0
 
 
+@pytest.mark.parametrize('frame_id', ['', 'a', 'kinect', 'base_link', 'depth_camera_link',
+                                      'caméra'])
+@pytest.mark.parametrize('bodies, layout', [(0, 'kinect_v2'), (1, 'upper_body'),
+                                            (2, 'kinect_v2'), (3, 'kinect_v2')])
+def test_pose_arrays_are_written_and_read_as_rosbags_does(frame_id, bodies, layout):
+    # wire/pose_array_cdr.py writes the camera frame and skeleton without rosbags: the
+    # same bytes for every alignment of the frame id and pose count, and the same values.
+    joints = RNG.normal(size=(bodies, 25 if layout == 'kinect_v2' else 15, 3))
+    joints[..., 0, 1] = np.nan                       # a joint the tracker did not report
+    value = CameraBodies(1_700_000_000.25, frame_id, layout, tuple(range(bodies)), joints)
+    rosbags = serialize(encode(value, POSE_ARRAY, backend()), POSE_ARRAY)
+    data = to_cdr(value, POSE_ARRAY)
+    assert data == rosbags
+    assert_same(value, from_cdr(data, POSE_ARRAY, CameraBodies))
+    assert_same(decode(deserialize(data, POSE_ARRAY), POSE_ARRAY, CameraBodies),
+                from_cdr(data, POSE_ARRAY, CameraBodies))
+    # Big-endian CDR (not what rclpy writes) goes to rosbags, to the same value.
+    big = bytes(jazzy_typestore().serialize_cdr(deserialize(data, POSE_ARRAY), POSE_ARRAY,
+                                                little_endian=False))
+    assert pose_array_cdr.read(big) is None
+    assert_same(value, from_cdr(big, POSE_ARRAY, CameraBodies))
+    # Up to 3 bytes of padding after the poses are read, as rosbags reads them.
+    assert_same(value, from_cdr(data + b'\x00' * 3, POSE_ARRAY, CameraBodies))
+
+
+def test_a_skeleton_read_from_bytes_can_be_changed_in_place():
+    data = to_cdr(Skeleton(1.0, 'base_link', RNG.normal(size=(15, 3))), POSE_ARRAY)
+    skeleton = from_cdr(data, POSE_ARRAY, Skeleton)
+    skeleton.joints[0] = 0.0                         # not a read-only view of the bytes
+    assert skeleton.joints.flags.c_contiguous
+
+
 def test_trajectory_bytes_carry_durations_and_header_stamp():
     value = ArmTrajectory(10.75, ('RShoulderPitch', 'RElbowRoll'),
                           np.array([0.033, 0.5, 2.25]), RNG.normal(size=(3, 2)))
@@ -156,8 +189,10 @@ def test_malformed_bytes_raise_wire_error():
                 data + b'\x00' * 16):
         with pytest.raises(WireError, match='geometry_msgs/msg/PoseArray'):
             from_cdr(bad, POSE_ARRAY, Skeleton)
-    with pytest.raises(WireError, match='unknown message type'):
+    with pytest.raises(WireError, match='no domain type decodes nope_msgs/msg/Nope'):
         from_cdr(data, 'nope_msgs/msg/Nope')
+    with pytest.raises(WireError, match='unknown message type'):
+        deserialize(data, 'nope_msgs/msg/Nope')
 
 
 @pytest.mark.parametrize('index', range(len(values())))

@@ -29,7 +29,7 @@ from handshake_ros.core.messages import (ArmTrajectory, CameraBodies, HandPoint,
                                          JointStates, LAYOUTS, Skeleton)
 from handshake_ros.nodes.topics import (JOINT_ANGLES_WITH_SPEED, JOINT_STATE, JOINT_TRAJECTORY,
                                         MARKER_ARRAY, POINT_STAMPED, POSE_ARRAY)
-from handshake_ros.wire.backend import join_seconds
+from handshake_ros.wire.backend import join_seconds, split_seconds
 from handshake_ros.wire.errors import WireError
 
 JOINT_TRAJECTORY_POINT = 'trajectory_msgs/msg/JointTrajectoryPoint'
@@ -77,6 +77,11 @@ class Codec:
     ros_type: str
     encode: Callable
     decode: Optional[Callable]
+    #: PoseArray only: value -> (sec, nanosec, frame_id, (n, 3) positions), checked, and
+    #: (stamp, frame_id, positions) -> value; wire/cdr.py reads and writes their bytes
+    #: itself (wire/pose_array_cdr.py).
+    pose_fields: Optional[Callable] = None
+    from_poses: Optional[Callable] = None
 
 
 # ---------------------------------------------------------------- checks and small parts
@@ -158,6 +163,13 @@ def _poses(backend, rows):
             for position in _points(backend, rows)]
 
 
+def _pose_array(backend, sec, nanosec, frame_id, rows):
+    time = backend.message_class('builtin_interfaces/msg/Time')(sec=sec, nanosec=nanosec)
+    return backend.make(POSE_ARRAY, header=backend.make('std_msgs/msg/Header', stamp=time,
+                                                        frame_id=frame_id),
+                        poses=_poses(backend, rows))
+
+
 def _colour(backend, rgba):
     return _colours(backend, (rgba,))[0]
 
@@ -184,18 +196,29 @@ def _skeleton_joints(value):
     return _array(value.joints, (NUM_UPPER, 3), 'Skeleton.joints')
 
 
+def skeleton_pose_fields(value):
+    """(sec, nanosec, frame_id, (15, 3) joints) of a Skeleton, checked, for a PoseArray."""
+    return (*split_seconds(value.stamp, 'Skeleton.stamp'),
+            _frame_id(value.frame_id, 'Skeleton.frame_id'), _skeleton_joints(value))
+
+
 def encode_skeleton_poses(value, backend):
-    joints = _skeleton_joints(value)
-    return backend.make(POSE_ARRAY, header=_header(backend, value),
-                        poses=_poses(backend, joints))
+    return _pose_array(backend, *skeleton_pose_fields(value))
+
+
+def skeleton_from_poses(stamp, frame_id, positions):
+    """The Skeleton of a PoseArray's stamp, frame and (n, 3) pose positions."""
+    if len(positions) != NUM_UPPER:
+        raise WireError(f'poses: expected {NUM_UPPER} poses, got {len(positions)}')
+    joints = _array(positions, (NUM_UPPER, 3), 'poses')
+    return Skeleton(stamp=stamp, frame_id=frame_id, joints=joints)
 
 
 def decode_skeleton_poses(message):
-    if len(message.poses) != NUM_UPPER:
+    if len(message.poses) != NUM_UPPER:     # before reading a pose
         raise WireError(f'poses: expected {NUM_UPPER} poses, got {len(message.poses)}')
-    joints = _array(_pose_positions(message.poses), (NUM_UPPER, 3), 'poses')
-    return Skeleton(stamp=_stamp(message.header), frame_id=message.header.frame_id,
-                    joints=joints)
+    return skeleton_from_poses(_stamp(message.header), message.header.frame_id,
+                               _pose_positions(message.poses))
 
 
 def encode_skeleton_markers(value, backend):
@@ -238,7 +261,9 @@ def _camera_joints(value, layouts):
     return joints
 
 
-def encode_camera_poses(value, backend):
+def camera_pose_fields(value):
+    """(sec, nanosec, frame_id, (B * joints, 3) positions) of CameraBodies, checked, for a
+    PoseArray."""
     joints = _camera_joints(value, ('kinect_v2', 'upper_body'))
     bodies = len(joints)
     if value.layout == 'upper_body' and bodies and (bodies * NUM_UPPER) % NUM_KINECT == 0:
@@ -246,12 +271,17 @@ def encode_camera_poses(value, backend):
                         f'{bodies * NUM_UPPER} poses, which a receiver reads as '
                         f'{bodies * NUM_UPPER // NUM_KINECT} kinect_v2 bodies; send a '
                         f'multiple-of-5 count of upper bodies as kinect_v2 or MarkerArray')
-    return backend.make(POSE_ARRAY, header=_header(backend, value),
-                        poses=_poses(backend, joints.reshape(-1, 3)))
+    return (*split_seconds(value.stamp, 'CameraBodies.stamp'),
+            _frame_id(value.frame_id, 'CameraBodies.frame_id'), joints.reshape(-1, 3))
 
 
-def decode_camera_poses(message):
-    count = len(message.poses)
+def encode_camera_poses(value, backend):
+    return _pose_array(backend, *camera_pose_fields(value))
+
+
+def camera_bodies_from_poses(stamp, frame_id, positions):
+    """The CameraBodies of a PoseArray's stamp, frame and (n, 3) pose positions."""
+    count = len(positions)
     if count % NUM_KINECT == 0:
         layout = 'kinect_v2'
     elif count % NUM_UPPER == 0:
@@ -260,11 +290,16 @@ def decode_camera_poses(message):
         raise WireError(f'poses: expected a multiple of {NUM_KINECT} (kinect_v2) or '
                         f'{NUM_UPPER} (upper_body) poses, got {count}')
     per_body = LAYOUTS[layout]
-    positions = _array(_pose_positions(message.poses), (count, 3), 'poses', allow_nan=True)
+    positions = _array(positions, (count, 3), 'poses', allow_nan=True)
     bodies = count // per_body
-    return CameraBodies(stamp=_stamp(message.header), frame_id=message.header.frame_id,
-                        layout=layout, body_ids=tuple(range(bodies)),
+    return CameraBodies(stamp=stamp, frame_id=frame_id, layout=layout,
+                        body_ids=tuple(range(bodies)),
                         joints=positions.reshape(bodies, per_body, 3))
+
+
+def decode_camera_poses(message):
+    return camera_bodies_from_poses(_stamp(message.header), message.header.frame_id,
+                                    _pose_positions(message.poses))
 
 
 def _body_id(body_id, index):
@@ -492,9 +527,11 @@ def decode_joint_angles(message):
 # ---------------------------------------------------------------- the table
 
 CODECS = {(codec.domain_type, codec.ros_type): codec for codec in (
-    Codec(Skeleton, POSE_ARRAY, encode_skeleton_poses, decode_skeleton_poses),
+    Codec(Skeleton, POSE_ARRAY, encode_skeleton_poses, decode_skeleton_poses,
+          skeleton_pose_fields, skeleton_from_poses),
     Codec(Skeleton, MARKER_ARRAY, encode_skeleton_markers, None),
-    Codec(CameraBodies, POSE_ARRAY, encode_camera_poses, decode_camera_poses),
+    Codec(CameraBodies, POSE_ARRAY, encode_camera_poses, decode_camera_poses,
+          camera_pose_fields, camera_bodies_from_poses),
     Codec(CameraBodies, MARKER_ARRAY, encode_camera_markers, decode_camera_markers),
     Codec(HandPoint, POINT_STAMPED, encode_hand_point, decode_hand_point),
     Codec(JointStates, JOINT_STATE, encode_joint_states, decode_joint_states),
@@ -542,6 +579,11 @@ def decode(message, ros_type, domain_type=None):
     Skeleton on /handshake/skeleton, CameraBodies from a tracker); None means
     DEFAULT_DOMAIN[ros_type].
     """
+    return decoding(ros_type, domain_type).decode(message)
+
+
+def decoding(ros_type, domain_type=None):
+    """The table entry that decodes `ros_type` (as `domain_type`; see `decode`)."""
     if domain_type is None:
         domain_type = DEFAULT_DOMAIN.get(ros_type)
         if domain_type is None:
@@ -551,4 +593,4 @@ def decode(message, ros_type, domain_type=None):
     if entry.decode is None:
         raise WireError(f'{domain_type.__name__} as {ros_type} is for display only and '
                         f'cannot be decoded')
-    return entry.decode(message)
+    return entry

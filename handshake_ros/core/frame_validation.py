@@ -84,9 +84,10 @@ def check_jump(joints, stamp, last_joints, last_stamp, max_speed=DEFAULT_MAX_JOI
     dt = float(stamp) - float(last_stamp)
     if dt <= 0:
         return OUT_OF_ORDER
-    # Squared distances against the squared reach: no square roots on every frame.
-    step = np.asarray(joints, float) - np.asarray(last_joints, float)
+    # In floats, a C call a joint (math.dist): numpy's per-call cost on 15 joints was
+    # most of the check. A joint not finite in either frame is no evidence of a jump.
     reach = max_speed * dt
-    if np.max(np.einsum('...i,...i->...', step, step)) > reach * reach:    # NaN: False
-        return JUMP
+    for a, b in zip(np.asarray(joints, float).tolist(), np.asarray(last_joints, float).tolist()):
+        if math.dist(a, b) > reach:     # False for NaN
+            return JUMP
     return None

@@ -86,6 +86,9 @@ UPPER_BODY_INDICES_OF = {
     'upper_body': tuple(range(len(UPPER_BODY_JOINTS))),
     'k4abt': K4ABT_UPPER_BODY_INDICES,
 }
+#: The same as index arrays: numpy converts a tuple index on every call (each frame).
+_INDEX_ARRAYS = {layout: np.array(indices, dtype=np.intp)
+                 for layout, indices in UPPER_BODY_INDICES_OF.items()}
 
 #: p_optical = OPTICAL_FROM_KINECT_V2 @ p_kinect_v2 (a half turn about the shared z axis).
 OPTICAL_FROM_KINECT_V2 = np.diag([-1.0, -1.0, 1.0])
@@ -109,7 +112,7 @@ def to_upper_body(layout, joints):
     if joints.ndim < 2 or joints.shape[-2:] != (LAYOUTS[layout], 3):
         raise ValueError(f'layout {layout!r} needs (..., {LAYOUTS[layout]}, 3) joints, '
                          f'got {joints.shape}')
-    return joints[..., UPPER_BODY_INDICES_OF[layout], :].copy()
+    return np.take(joints, _INDEX_ARRAYS[layout], axis=-2)     # a new array
 
 
 def extrinsic_for_optical_frame(rotation_kinect_v2):

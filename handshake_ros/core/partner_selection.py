@@ -33,7 +33,7 @@ PARTNER_INVALID = 'partner_invalid'  # the partner is here but its joints are un
 REASONS = (NO_BODIES, NO_VALID_BODIES, NO_PARTNER, PARTNER_LOST, PARTNER_INVALID)
 _SPINE_BASE, _SPINE_SHOULDER = UPPER['SpineBase'], UPPER['SpineShoulder']
 _SHOULDER_LEFT, _SHOULDER_RIGHT = UPPER['ShoulderLeft'], UPPER['ShoulderRight']
-_FACING_JOINTS = [_SPINE_BASE, _SHOULDER_LEFT, _SHOULDER_RIGHT, _SPINE_SHOULDER]
+_FACING_JOINTS = np.array([_SPINE_BASE, _SHOULDER_LEFT, _SHOULDER_RIGHT, _SPINE_SHOULDER])
 
 
 @dataclass(frozen=True)
@@ -74,7 +74,7 @@ def distance_and_facing(upper_body):
     # In floats, body by body: a frame holds a person or two, and numpy's per-call cost
     # on (B,) arrays was most of the partner choice (21 against 5 us a frame). Float
     # arithmetic propagates NaN and inf as numpy's does, without warnings.
-    for base, left, right, top in joints[:, _FACING_JOINTS].tolist():
+    for base, left, right, top in np.take(joints, _FACING_JOINTS, axis=1).tolist():
         bx, by, bz = base
         distance = math.hypot(bx, by)
         lx, ly, lz = left[0] - right[0], left[1] - right[1], left[2] - right[2]
@@ -144,15 +144,18 @@ class PartnerSelector:
 
 
 def _mean_finite_distance(joints, other):
-    """Mean over the last-but-one axis of the joint distances finite in both (NaN where
-    none is), broadcast over the leading axes."""
-    step = joints - other
-    distance = np.sqrt(np.einsum('...i,...i->...', step, step))
-    finite = np.isfinite(distance)
-    if finite.all():
-        return distance.sum(axis=-1) / distance.shape[-1]
-    with np.errstate(invalid='ignore', divide='ignore'):
-        return np.where(finite, distance, 0.0).sum(axis=-1) / finite.sum(axis=-1)
+    """Mean distance of the joints (lists of [x, y, z]) finite in both, NaN if none is.
+
+    In floats, joint by joint: math.dist is one C call a joint, and a frame's one or two
+    bodies against as many tracks cost less so than numpy's per-call overhead (the ids
+    took 26 us a frame for one person, 68 for two)."""
+    total, count = 0.0, 0
+    for a, b in zip(joints, other):
+        distance = math.dist(a, b)
+        if distance < math.inf:         # False for NaN
+            total += distance
+            count += 1
+    return total / count if count else math.nan
 
 
 class ProximityIds:
@@ -169,33 +172,27 @@ class ProximityIds:
         self.max_speed = float(max_speed)
         self.slack = float(slack)
         self.forget_s = float(forget_s)
-        self._tracks = {}         # id -> (stamp, joints (15, 3))
+        self._tracks = {}         # id -> (stamp, joints as 15 [x, y, z] lists)
         self._next_id = 0
 
     @staticmethod
     def displacement(joints, other):
         """Mean distance of the joints finite in both (NaN if none are)."""
-        return float(_mean_finite_distance(np.asarray(joints, float), np.asarray(other, float)))
+        return _mean_finite_distance(np.asarray(joints, float).tolist(),
+                                     np.asarray(other, float).tolist())
 
     def assign(self, stamp, upper_body):
         """Ids (B,) for the bodies (B, 15, 3) of the frame at `stamp` (any fixed frame)."""
-        bodies = np.asarray(upper_body, dtype=float).reshape(-1, len(UPPER), 3)
+        bodies = np.asarray(upper_body, dtype=float).reshape(-1, len(UPPER), 3).tolist()
         self._tracks = {i: t for i, t in self._tracks.items()
                         if stamp - t[0] <= self.forget_s}
         pairs = []
-        if len(self._tracks) * len(bodies) == 1:      # the usual case: one person, seen
-            (track_id, (seen, joints)), = self._tracks.items()
-            d = self.displacement(bodies[0], joints)
-            if d <= self.max_speed * max(stamp - seen, 0.0) + self.slack:    # False for NaN
-                pairs.append((d, track_id, 0))
-        elif self._tracks and len(bodies):           # every track against every body at once
-            track_ids = list(self._tracks)
-            seen = np.array([self._tracks[i][0] for i in track_ids])
-            earlier = np.stack([self._tracks[i][1] for i in track_ids])
-            mean = _mean_finite_distance(bodies[None], earlier[:, None])      # (T, B)
-            gate = self.max_speed * np.maximum(stamp - seen, 0.0) + self.slack
-            near = mean <= gate[:, None]        # False for NaN
-            pairs = [(float(mean[t, b]), track_ids[t], int(b)) for t, b in zip(*np.nonzero(near))]
+        for track_id, (seen, joints) in self._tracks.items():
+            gate = self.max_speed * max(stamp - seen, 0.0) + self.slack
+            for b, body in enumerate(bodies):
+                distance = _mean_finite_distance(body, joints)
+                if distance <= gate:        # False for NaN
+                    pairs.append((distance, track_id, b))
         ids = [None] * len(bodies)
         used = set()
         for _, track_id, b in sorted(pairs):
@@ -208,6 +205,6 @@ class ProximityIds:
                 ids[b] = self._next_id
                 self._next_id += 1
             # A finite distance needs a joint finite in both frames.
-            if b in near or np.isfinite(body).all(axis=1).any():
-                self._tracks[ids[b]] = (stamp, body.copy())
+            if b in near or any(all(map(math.isfinite, joint)) for joint in body):
+                self._tracks[ids[b]] = (stamp, body)
         return tuple(ids)

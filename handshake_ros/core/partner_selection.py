@@ -113,7 +113,7 @@ class PartnerSelector:
         cfg = self.config
         body_ids = [int(b) for b in body_ids]
         count = len(body_ids)
-        valid = np.ones(count, bool) if valid is None else np.asarray(valid, bool)
+        valid = [True] * count if valid is None else [bool(v) for v in valid]
         if count:
             distance, angle = distance_and_facing(upper_body)
         if self.partner_id is not None:
@@ -131,7 +131,7 @@ class PartnerSelector:
                 self.reset()
         if count == 0:
             return Selection(reason=NO_BODIES)
-        if not valid.any():
+        if not any(valid):
             return Selection(reason=NO_VALID_BODIES)
         candidates = [i for i in range(count) if valid[i]
                       and distance[i] <= cfg.max_distance and angle[i] <= cfg.max_facing_angle]

@@ -204,8 +204,12 @@ class SkeletonIngest:
         if extrinsic is None:
             return NO_TRANSFORM, f'{bodies.frame_id!r} to {self.base_frame!r}'
         rotation, translation = extrinsic
-        # Checked in the camera frame: the rotation would smear an inf into NaNs.
-        body_reasons = [fv.check_joints(joints) for joints in camera]
+        # Checked in the camera frame: the rotation would smear an inf into NaNs. Every
+        # joint finite, the usual frame, is one test for all the bodies.
+        if np.logical_and.reduce(np.isfinite(camera), axis=None):
+            body_reasons = [None] * len(camera)
+        else:
+            body_reasons = [fv.check_joints(joints) for joints in camera]
         # An inf times 0 in the product warns; errstate costs microseconds, so only then.
         with np.errstate(invalid='ignore') if any(body_reasons) else nullcontext():
             base = camera @ np.asarray(rotation, float).T + np.asarray(translation, float)

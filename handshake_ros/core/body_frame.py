@@ -9,10 +9,14 @@ import math
 
 import numpy as np
 
+from handshake_ros.core.column_median import column_median
 from handshake_ros.core.kinect_joints import UPPER
 
 #: Frames used by default to estimate a body frame (1/3 s at 30 fps).
 DEFAULT_FRAME_WINDOW = 10
+#: The trunk joints the frame is made of: SpineBase, SpineShoulder, the shoulders.
+_TRUNK = np.array([UPPER['SpineBase'], UPPER['SpineShoulder'], UPPER['ShoulderLeft'],
+                   UPPER['ShoulderRight']])
 
 
 @dataclass(frozen=True)
@@ -69,7 +73,7 @@ def estimate_body_frame(upper_body, window=DEFAULT_FRAME_WINDOW):
         joints = joints[None]
     if joints.ndim != 3 or joints.shape[1:] != (len(UPPER), 3) or len(joints) == 0:
         raise ValueError(f'expected (T, {len(UPPER)}, 3) upper-body joints, got {joints.shape}')
-    median = np.median(joints[:max(1, int(window))], axis=0)
-    rotation = body_axes(median[UPPER['SpineBase']], median[UPPER['SpineShoulder']],
-                         median[UPPER['ShoulderLeft']], median[UPPER['ShoulderRight']])
-    return BodyFrame(origin=median[UPPER['SpineBase']].copy(), rotation=rotation)
+    # np.median's numbers, of the four joints used only (numpy's median of all 15 took
+    # a tenth of the frame that starts the LSTM).
+    base, top, left, right = column_median(joints[:max(1, int(window)), _TRUNK])
+    return BodyFrame(origin=base, rotation=body_axes(base, top, left, right))

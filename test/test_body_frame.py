@@ -24,6 +24,15 @@ def test_axes_are_orthonormal_and_right_handed():
         assert np.linalg.det(r) == pytest.approx(1.0)
 
 
+def test_axes_of_a_body_scaled_far_beyond_any_room_are_the_same_axes():
+    # A hostile stream's body 1e100 m across: the forward axis is 1e200 long, whose
+    # square overflows; the frame is still the one of the same body at human size.
+    joints = np.random.default_rng(2).normal(size=(4, 3))
+    np.testing.assert_allclose(body_axes(*(joints * 1e100)), body_axes(*joints), atol=1e-12)
+    with pytest.raises(ValueError, match='degenerate'):
+        body_axes(*(joints * 1e200))        # the cross product itself overflows
+
+
 def test_recovers_a_known_pose_and_round_trips_points():
     rotation = Rotation.from_euler('zyx', [2.0, 0.1, -0.05]).as_matrix()
     origin = np.array([0.3, -1.0, 3.0])

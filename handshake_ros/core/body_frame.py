@@ -48,15 +48,17 @@ def body_axes(spine_base, spine_shoulder, shoulder_left, shoulder_right):
     y = [a - b for a, b in zip(left.tolist(), right.tolist())]
     spine = [a - b for a, b in zip(top.tolist(), bottom.tolist())]
     x = list(_cross(y, spine))
+    # Lengths by math.hypot, which does not overflow: the squares of a body 1e160 m away
+    # (a hostile stream) would, and the frame would then be called degenerate.
     for name, v in (('shoulder axis', y), ('spine', spine), ('forward axis', x)):
-        length = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        length = math.hypot(*v)
         if not math.isfinite(length) or length < 1e-6:
             raise ValueError(f'cannot build a body frame: degenerate {name} {np.array(v)}')
-    length = math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
+    length = math.hypot(*x)
     x = [value / length for value in x]
     along = x[0] * y[0] + x[1] * y[1] + x[2] * y[2]
     y = [b - a * along for a, b in zip(x, y)]
-    length = math.sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2])
+    length = math.hypot(*y)
     y = [value / length for value in y]
     z = _cross(x, y)
     return np.array([x, y, z]).T.copy()

@@ -391,11 +391,15 @@ class ProMP:
         dim = dof * count
         products = np.dot(phi, self._by_basis)
         h_cov = products[:dof * dim].reshape(dof, dim)
-        flat = np.dot(h_cov.reshape(dof * dof, count), phi)   # S row by row, H C H^T
         if type(noise) is float or noise.ndim == 1:
-            flat[::dof + 1] += noise + OBSERVATION_FLOOR
+            # S = H C H^T + R row by row, R's diagonal added by the same BLAS call.
+            diagonal = self._flat_eye * (noise + OBSERVATION_FLOOR) if type(noise) is float \
+                else (self._flat_eye.reshape(dof, dof) * (noise + OBSERVATION_FLOOR)).reshape(-1)
+            flat = blas.dgemv(1.0, h_cov.reshape(dof * dof, count), phi, 1.0, diagonal,
+                              0, 1, 0, 1, 0, 1)
             innovation = flat.reshape(dof, dof)
         else:
+            flat = np.dot(h_cov.reshape(dof * dof, count), phi)   # S row by row, H C H^T
             innovation = flat.reshape(dof, dof)
             innovation += noise
             flat[::dof + 1] += OBSERVATION_FLOOR
@@ -447,6 +451,11 @@ class ProMP:
         if not rows:
             return None
         return np.array(rows), np.concatenate(values), blocks
+
+    @functools.cached_property
+    def _flat_eye(self):
+        """The (D, D) identity, flat: where a diagonal noise goes in S row by row."""
+        return read_only(np.eye(self.dof).reshape(-1))
 
     @functools.cached_property
     def _by_basis(self):
@@ -531,8 +540,9 @@ class ProMP:
         # Skips __post_init__: the update preserves every invariant it checks, and
         # re-validating would cost more than the update itself on this per-frame path.
         # Only the fields are copied, not what is cached for this ProMP's covariance.
-        mean = np.dot(residual, solved)
-        mean += self.mean_w
+        # mu + K r = mu + solved^T r in one BLAS call (positional: y, offx, incx, offy,
+        # incy, trans); mean_w is copied, not overwritten.
+        mean = blas.dgemv(1.0, solved, residual, 1.0, self.mean_w, 0, 1, 0, 1, 1)
         new.__dict__.update(basis=self.basis, noise=self.noise, offset=self.offset,
                             dof_names=self.dof_names, mean_w=read_only(mean), cov_w=read_only(cov))
         return new

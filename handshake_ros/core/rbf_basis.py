@@ -59,6 +59,9 @@ class RbfBasis:
         centres = np.linspace(0.0, 1.0, count) if count > 1 else np.array([0.5])
         object.__setattr__(self, '_centres', read_only(centres))
         object.__setattr__(self, '_centre_list', tuple(centres.tolist()))
+        # Phases and centres lie in [0, 1], so no exponent is below -0.5 / width: above
+        # -700 no Gaussian underflows and the rows need no shift by the nearest centre.
+        object.__setattr__(self, '_unshifted', -0.5 / self.width > -700.0)
         # The ends of the phase, computed once: every frame conditions the goal at phase 1,
         # and phases saturate there.
         object.__setattr__(self, '_end_rows', {})
@@ -104,6 +107,11 @@ class RbfBasis:
         coef = -0.5 / self.width
         if not self.normalized:
             return [math.exp(coef * (z - c) ** 2) for c in self._centre_list]
+        if self._unshifted:
+            exp = math.exp
+            values = [exp(coef * ((z - c) * (z - c))) for c in self._centre_list]
+            total = sum(values)
+            return [value / total for value in values]
         squares = [(z - c) * (z - c) for c in self._centre_list]
         nearest = min(squares)
         values = [math.exp(coef * (square - nearest)) for square in squares]

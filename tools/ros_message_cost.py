@@ -5,8 +5,8 @@
 
 - `classes`: through rclpy's message classes, as rclpy does by default: encode into an
   rclpy message then `serialize_message` (send); `deserialize_message` then decode (take).
-- `bytes`: CDR bytes made and read by wire.cdr (rosbags), what the ros runtime sends and
-  takes (raw subscriptions, bytes published).
+- `bytes`: CDR bytes made and read by wire.cdr (rosbags; PoseArray as one numpy array),
+  what the ros runtime sends and takes (raw subscriptions, bytes published).
 
 The messages are those of the in-process graph on a synthetic handshake (one of each
 topic, taken mid-reach). Both ways give the same bytes (test_wire_cdr). p50 in us over

@@ -422,8 +422,8 @@ def benchmark_graph(path, profile, frames=10000, warmup=WARMUP_FRAMES, model_dir
     docstring): the step (the three nodes' events at the frame's instant, the
     conditioner's /joint_states of that control tick included) and each node's share,
     over the frames after `warmup` that produced a command. `wire=False`: without the
-    CDR round trip, i.e. the nodes' own work (the CDR is rosbags' Python in both runtimes:
-    on ROS the nodes send and take bytes)."""
+    CDR round trip, i.e. the nodes' own work (the CDR is wire.cdr's in both runtimes: on
+    ROS the nodes send and take bytes)."""
     graph = looped_graph(path, profile, model_dir, wire)
     spent = defaultdict(lambda: [0] * len(PIPELINE_NODES))   # graph time -> ns per node
     column = {name: k for k, name in enumerate(PIPELINE_NODES)}

@@ -35,8 +35,8 @@ GROUP_TITLES = {
     'pipeline': 'bare controller, per frame (LivePrediction.step + ReachingController.step)',
     'reference': 'reference on the same frames (LSTM re-run over the history, L-BFGS-B IK)',
     'graph': 'in-process graph, per frame (ingest + predictor + conditioner, CDR included)',
-    'graph_no_cdr': "the same without the CDR round trip: the nodes' own work (the CDR is "
-                    "rosbags' Python on ROS too: the ros runtime sends and takes bytes)",
+    'graph_no_cdr': "the same without the CDR round trip: the nodes' own work (the CDR "
+                    'is the same code on ROS: the ros runtime sends and takes bytes)',
     'per_call': 'per call, synthetic inputs (the parts alone)'}
 
 

@@ -468,7 +468,7 @@ def decode_arm_trajectory(message):
                                        point.time_from_start.nanosec) for point in points])
         _check_times(times, 'points.time_from_start')
         return ArmTrajectory(stamp=_stamp(message.header), names=names, times=times,
-                             positions=positions.reshape(len(points), len(names)))
+                             positions=positions)
     return _decode_arm_trajectory_by_point(message, names)
 
 

@@ -683,6 +683,31 @@ def test_condition_many_and_conditioned_mean_equal_the_textbook_update(promp, ki
                                expected + np.repeat(model.offset, 11), atol=1e-10)
 
 
+def test_conditioning_twice_on_one_variance_gives_the_same_posterior(promp):
+    # What one variance adds to S is cached; a BLAS call once wrote into that cache, and
+    # the second conditioning then used the first one's S.
+    first = promp.condition(0.4, promp.mean(0.4) + 0.1, 1e-3)
+    promp.condition(0.9, promp.mean(0.9) - 0.2, 1e-3)
+    again = promp.condition(0.4, promp.mean(0.4) + 0.1, 1e-3)
+    np.testing.assert_array_equal(first.mean_w, again.mean_w)
+    np.testing.assert_array_equal(first.cov_w, again.cov_w)
+
+
+@pytest.mark.parametrize('cov', COVARIANCES, ids=['variance', 'variances', 'full'])
+def test_condition_with_an_unnormalised_basis_and_an_offset(cov):
+    # Rows that do not sum to one: the offset is not in the cached product (see _by_basis).
+    basis = RbfBasis(5, 0.03, normalized=False)
+    demos = synthetic_demos(np.random.default_rng(4), count=30)
+    model = ProMP.fit(demos, basis).affine(np.eye(4), np.array([0.5, -1.0, 2.0, 0.1]))
+    rng = np.random.default_rng(13)
+    observations = []
+    for phase in [0.0, 0.37, 1.0]:
+        observation = (phase, model.mean(phase) + rng.normal(scale=0.1, size=4), cov)
+        assert_matches_reference(model.condition(*observation), model, [observation])
+        observations.append(observation)
+    assert_matches_reference(model.condition_many(observations), model, observations)
+
+
 def test_a_posterior_is_conditioned_on_its_own_covariance(promp):
     # Each ProMP caches a rearranged copy of its covariance for conditioning; a posterior
     # must not inherit its prior's.
@@ -694,7 +719,9 @@ def test_a_posterior_is_conditioned_on_its_own_covariance(promp):
 
 
 def test_single_basis_rows_equal_the_vectorised_basis():
-    for basis in [*BASIS_PRESETS.values(), RbfBasis(2, 1e-4), RbfBasis(4, 0.02, False)]:
+    # RbfBasis(30, 1e-3): too narrow for the one-exp rows (see RbfBasis._ladder).
+    for basis in [*BASIS_PRESETS.values(), RbfBasis(2, 1e-4), RbfBasis(4, 0.02, False),
+                  RbfBasis(30, 1e-3)]:
         for phase in [0.0, 1.0, 0.5, 0.123, 0.999]:
             # Rows sum to one: an absolute round-off bound (math.exp vs numpy's exp).
             np.testing.assert_allclose(basis._row(phase), basis(phase)[0], rtol=0, atol=1e-15)

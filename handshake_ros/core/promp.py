@@ -84,6 +84,13 @@ def _asymmetry(values, dof):
     return max(max(differences), -min(differences))
 
 
+@functools.lru_cache(maxsize=16)
+def _noise_diagonal(dof, variance):
+    """The flat (D, D) diagonal of variance + OBSERVATION_FLOOR, read-only: what one variance
+    adds to S row by row. Cached: a controller observes its state with one variance."""
+    return read_only(np.eye(dof).reshape(-1) * (variance + OBSERVATION_FLOOR))
+
+
 def _is_pd(matrix):
     """Cholesky test via raw LAPACK (~0.4 us for 4 x 4; np.linalg.cholesky takes ~3 us)."""
     return lapack.dpotrf(matrix)[1] == 0
@@ -393,18 +400,21 @@ class ProMP:
         h_cov = products[:dof * dim].reshape(dof, dim)
         if type(noise) is float or noise.ndim == 1:
             # S = H C H^T + R row by row, R's diagonal added by the same BLAS call.
-            diagonal = self._flat_eye * (noise + OBSERVATION_FLOOR) if type(noise) is float \
+            diagonal = _noise_diagonal(dof, noise) if type(noise) is float \
                 else (self._flat_eye.reshape(dof, dof) * (noise + OBSERVATION_FLOOR)).reshape(-1)
+            # overwrite_y 0: the cached diagonal is copied (f2py writes into read-only
+            # arrays).
             flat = blas.dgemv(1.0, h_cov.reshape(dof * dof, count), phi, 1.0, diagonal,
-                              0, 1, 0, 1, 0, 1)
+                              0, 1, 0, 1, 0, 0)
             innovation = flat.reshape(dof, dof)
         else:
             flat = np.dot(h_cov.reshape(dof * dof, count), phi)   # S row by row, H C H^T
             innovation = flat.reshape(dof, dof)
             innovation += noise
             flat[::dof + 1] += OBSERVATION_FLOOR
-        residual = value - self.offset
-        residual -= products[dof * dim:]
+        residual = value - products[dof * dim:]
+        if not self.basis.normalized:
+            residual -= self.offset
         return self._posterior(h_cov, innovation, residual)
 
     def condition_many(self, observations):
@@ -462,10 +472,15 @@ class ProMP:
         """(K, D dim + D): cov_w rearranged so that row k holds the rows e K + k of cov_w for
         every DoF e, then the column k of mean_w as (D, K). For observations at basis rows
         phi (m, K), phi @ this holds H C (read as (m D, dim)) and then H mu, in one product.
+        With a normalised basis the offset is added to that last block: its rows sum to 1,
+        so the product holds H mu + offset and the residual costs one subtraction.
         Computed once per ProMP: a controller conditions the same prior every frame."""
         dof, count = self.dof, self.basis.count
         cov = self.cov_w.reshape(dof, count, dof * count).transpose(1, 0, 2).reshape(count, -1)
-        return read_only(np.concatenate([cov, self.mean_w.reshape(dof, count).T], axis=1))
+        mean = self.mean_w.reshape(dof, count).T
+        if self.basis.normalized:
+            mean = mean + self.offset
+        return read_only(np.concatenate([cov, mean], axis=1))
 
     def _innovation(self, phi, values, blocks):
         """H C (m D, dim), S = H C H^T + R (m D, m D) and the residual y - offset - H mu
@@ -483,15 +498,16 @@ class ProMP:
             rows = dof
             h_cov = products[:dof * dim].reshape(dof, dim)
             innovation = np.dot(h_cov.reshape(dof * dof, count), phi).reshape(dof, dof)
-            residual = values - self.offset
-            residual -= products[dof * dim:]
+            residual = values - products[dof * dim:]
         else:
             rows = phi.shape[0] * dof
             h_cov = products[:, :dof * dim].reshape(rows, dim)
             innovation = np.ascontiguousarray(
                 np.dot(h_cov.reshape(rows * dof, count), phi.T).reshape(rows, dof, -1)
                 .transpose(0, 2, 1)).reshape(rows, rows)
-            residual = values - (products[:, dof * dim:] + self.offset).reshape(rows)
+            residual = values - products[:, dof * dim:].reshape(rows)
+        if not self.basis.normalized:   # else the offset is in _by_basis' product
+            residual -= np.tile(self.offset, residual.shape[0] // dof)
         # The variances (and the floor) go onto the diagonal in one addition; full blocks
         # are added in place through views (`a[s] += b` would also copy the view back).
         variances = []

@@ -62,6 +62,19 @@ class RbfBasis:
         # Phases and centres lie in [0, 1], so no exponent is below -0.5 / width: above
         # -700 no Gaussian underflows and the rows need no shift by the nearest centre.
         object.__setattr__(self, '_unshifted', -0.5 / self.width > -700.0)
+        # Around the nearest centre c_n (z = c_n + d, |d| <= h / 2 for spacing h), the
+        # Gaussian of centre k is exp(-d^2 / 2w) r^(k - n) exp(-((k - n) h)^2 / 2w) with
+        # r = exp(d h / w). The first factor cancels in the normalisation, so a row costs
+        # two exps (r, r^-n) and K products, and r's exponent stays small (well
+        # conditioned: the row is as accurate as K exps). Nothing under- or overflows
+        # while exp(-1 / 2w) does not (`_unshifted`). Per n: exp(-((k - n) h)^2 / 2w), k < K.
+        ladder = None
+        if self.normalized and count > 1 and self._unshifted:
+            spacing = 1.0 / (count - 1)
+            factors = [math.exp(-0.5 / self.width * (k * spacing) ** 2) for k in range(count)]
+            ladder = (tuple(tuple(factors[abs(k - n)] for k in range(count))
+                            for n in range(count)), spacing / self.width)
+        object.__setattr__(self, '_ladder', ladder)
         # The ends of the phase, computed once: every frame conditions the goal at phase 1,
         # and phases saturate there.
         object.__setattr__(self, '_end_rows', {})
@@ -107,6 +120,16 @@ class RbfBasis:
         coef = -0.5 / self.width
         if not self.normalized:
             return [math.exp(coef * (z - c) ** 2) for c in self._centre_list]
+        if self._ladder is not None:
+            factors, step = self._ladder
+            nearest = int(z * (self.count - 1) + 0.5)
+            exponent = (z - self._centre_list[nearest]) * step
+            ratio, power, values = math.exp(exponent), math.exp(-nearest * exponent), []
+            for factor in factors[nearest]:
+                values.append(factor * power)
+                power *= ratio
+            total = sum(values)
+            return [value / total for value in values]
         if self._unshifted:
             exp = math.exp
             values = [exp(coef * ((z - c) * (z - c))) for c in self._centre_list]

@@ -70,6 +70,7 @@ setup(
             'movement-primitives==0.9.1',   # benchmarks/promp_peer.py and its test
             'pytest>=8',
             'hypothesis>=6.100',
+            'mpmath>=1.3',   # the ProMP posterior's high-precision reference (test_promp)
             'flake8>=7',
             'flake8-quotes>=3.4',
             'flake8-import-order>=0.18',

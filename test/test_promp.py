@@ -4,6 +4,7 @@ import tracemalloc
 import zipfile
 
 from hypothesis import given, settings, strategies as st
+import mpmath
 import numpy as np
 import pytest
 
@@ -706,6 +707,52 @@ def test_condition_with_an_unnormalised_basis_and_an_offset(cov):
         assert_matches_reference(model.condition(*observation), model, [observation])
         observations.append(observation)
     assert_matches_reference(model.condition_many(observations), model, observations)
+
+
+def _ill_conditioned_spd(rng, dim, condition):
+    rotation, _ = np.linalg.qr(rng.normal(size=(dim, dim)))
+    cov = (rotation * np.logspace(0.0, -np.log10(condition), dim)) @ rotation.T
+    return 0.5 * (cov + cov.T)
+
+
+def _reference_posterior(promp, phase, value, noise):
+    """mean_w, cov_w after conditioning, from the textbook formulas in 40 digits."""
+    mpmath.mp.dps = 40
+    h = mpmath.matrix(kron_h(promp.basis, phase, promp.dof).tolist())
+    cov = mpmath.matrix(promp.cov_w.tolist())
+    gain = cov * h.T * mpmath.inverse(h * cov * h.T + mpmath.matrix(noise.tolist()))
+    residual = mpmath.matrix((value - promp.offset).tolist()) - h * mpmath.matrix(
+        promp.mean_w.tolist())
+    mean = mpmath.matrix(promp.mean_w.tolist()) + gain * residual
+    return (np.array(mean.tolist(), dtype=float).reshape(-1),
+            np.array((cov - gain * h * cov).tolist(), dtype=float))
+
+
+@pytest.mark.parametrize('seed', range(6))
+def test_posterior_matches_a_high_precision_reference(seed):
+    # Priors with condition numbers 1e4-1e12 and observations down to the noise floor: the
+    # update stays as accurate as float64 allows, exactly symmetric and positive definite.
+    rng = np.random.default_rng(seed)
+    cov = _ill_conditioned_spd(rng, 32, 10 ** rng.uniform(4, 12)) * 10 ** rng.uniform(-3, 0)
+    model = ProMP(K8, rng.normal(size=32), cov, 1e-4 * np.eye(4), rng.normal(size=4),
+                  ('yaw', 'pitch', 'roll', 'elbow'))
+    for phase, variance, kind in [(rng.uniform(), 10 ** rng.uniform(-9, -2), kind)
+                                  for kind in ('variance', 'variances', 'full')]:
+        value = model.mean(phase) + rng.normal(scale=0.05, size=4)
+        noise = {'variance': variance, 'variances': variance * rng.uniform(0.5, 2.0, 4),
+                 'full': variance * random_spd(rng, 4)}[kind]
+        posterior = model.condition(phase, value, noise)
+        total = np.broadcast_to(noise, (4,)) if np.ndim(noise) < 2 else noise
+        mean, expected = _reference_posterior(
+            model, phase, value, np.diag(total) + OBSERVATION_FLOOR * np.eye(4)
+            if np.ndim(noise) < 2 else total + OBSERVATION_FLOOR * np.eye(4))
+        scale = np.abs(cov).max()
+        np.testing.assert_allclose(posterior.cov_w, expected, rtol=0, atol=1e-14 * scale)
+        np.testing.assert_allclose(posterior.mean_w, mean, rtol=0,
+                                   atol=1e-13 * np.abs(mean).max())
+        assert_spd(posterior.cov_w)
+        assert np.linalg.eigvalsh(posterior.cov_w).min() > 0.5 * np.linalg.eigvalsh(
+            expected).min()
 
 
 def test_a_posterior_is_conditioned_on_its_own_covariance(promp):

@@ -404,8 +404,9 @@ class ProMP:
                 else (self._flat_eye.reshape(dof, dof) * (noise + OBSERVATION_FLOOR)).reshape(-1)
             # overwrite_y 0: the cached diagonal is copied (f2py writes into read-only
             # arrays).
-            flat = blas.dgemv(1.0, h_cov.reshape(dof * dof, count), phi, 1.0, diagonal,
-                              0, 1, 0, 1, 0, 0)
+            # The (D D, K) rows as their Fortran-ordered transpose (trans 1): no copy.
+            flat = blas.dgemv(1.0, h_cov.reshape(dof * dof, count).T, phi, 1.0, diagonal,
+                              0, 1, 0, 1, 1, 0)
             innovation = flat.reshape(dof, dof)
         else:
             flat = np.dot(h_cov.reshape(dof * dof, count), phi)   # S row by row, H C H^T
@@ -530,35 +531,38 @@ class ProMP:
         """Kalman update of the weights for observations at basis rows phi; see `_innovation`.
 
         Paper Eqs. gain / mu_update: K = C H^T S^-1 with S = H C H^T + R, mu' = mu + K (y -
-        offset - H mu). The covariance uses the Joseph form (I - KH) C (I - KH)^T + K R K^T,
-        expanded to C - K H C - C H^T K^T + K S K^T = C + U + U^T with U = (K S / 2 - C H^T)
-        K^T: only rank-(m D) products, and exactly symmetric. Unlike C - K H C it stays
-        positive semi-definite under errors in K (they only add dK S dK^T).
+        offset - H mu), C' = C - K H C. Written with the Cholesky factor S = L L^T and
+        Z = L^-1 H C: C' = C - Z^T Z, mu' = mu + Z^T L^-1 r. No gain or inverse is formed,
+        the subtracted term is a Gram matrix (positive semi-definite by construction), and
+        C' comes out exactly symmetric: dgemm forms entries (i, j) and (j, i) from the same
+        products in the same order (tested). Against a 40-digit reference this is as
+        accurate as the Joseph form it replaced, and as far from indefinite, on priors with
+        condition numbers up to 1e12 and observation variances down to the floor
+        (test_posterior_matches_a_high_precision_reference), at about half its cost.
         """
         h_cov, innovation, residual = self._innovation(phi, values, blocks)
         return self._posterior(h_cov, innovation, residual)
 
     def _posterior(self, h_cov, innovation, residual):
         """The ProMP after the update of `_kalman` from the terms of `_innovation`."""
-        # Raw LAPACK Cholesky solve: a third of the cost of np.linalg.solve at this size.
-        # solved = S^-1 H C = K^T (C and S are symmetric), Fortran-ordered.
-        _, solved, info = lapack.dposv(innovation, h_cov)
+        # Raw BLAS / LAPACK (positional flags: f2py parses keywords slower): L, then
+        # X = Z^T = (H C)^T L^-T by a right-sided triangular solve on the Fortran-ordered
+        # (H C)^T (side, lower, trans_a), and L^-1 r.
+        factor, info = lapack.dpotrf(innovation, 1)
         if info != 0:
             raise np.linalg.LinAlgError('innovation covariance is not positive definite')
-        # K S / 2 - C H^T in one BLAS call; the transposes are views, nothing is copied.
-        # Positional flags (trans_a, trans_b, overwrite_c): f2py parses keywords slower.
-        factor = blas.dgemm(0.5, solved, innovation.T, -1.0, h_cov.T, 1, 1, 1)
-        half = np.dot(factor, solved)
-        cov = half.T.copy()   # then += half: faster than half + half.T, the same sums
-        cov += half
-        cov += self.cov_w
+        whitened = blas.dtrsm(1.0, factor, h_cov.T, 1, 1, 1)
+        scaled = blas.dtrsv(factor, residual, 1, 0, 1)
+        # C - X X^T in one BLAS call (trans_b); cov_w.T is the same symmetric matrix, in
+        # the Fortran order that dgemm copies fastest.
+        cov = blas.dgemm(-1.0, whitened, whitened, 1.0, self.cov_w.T, 0, 1)
         new = object.__new__(ProMP)
         # Skips __post_init__: the update preserves every invariant it checks, and
         # re-validating would cost more than the update itself on this per-frame path.
         # Only the fields are copied, not what is cached for this ProMP's covariance.
-        # mu + K r = mu + solved^T r in one BLAS call (positional: y, offx, incx, offy,
-        # incy, trans); mean_w is copied, not overwritten.
-        mean = blas.dgemv(1.0, solved, residual, 1.0, self.mean_w, 0, 1, 0, 1, 1)
+        # mu + X L^-1 r in one BLAS call; mean_w is copied, not overwritten (overwrite_y
+        # is 0: f2py would write into it).
+        mean = blas.dgemv(1.0, whitened, scaled, 1.0, self.mean_w)
         new.__dict__.update(basis=self.basis, noise=self.noise, offset=self.offset,
                             dof_names=self.dof_names, mean_w=read_only(mean), cov_w=read_only(cov))
         return new

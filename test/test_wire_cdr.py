@@ -9,7 +9,7 @@ from handshake_ros.core.messages import (ArmTrajectory, CameraBodies, HandPoint,
                                          JointStates, Skeleton)
 from handshake_ros.nodes.topics import (JOINT_ANGLES_WITH_SPEED, JOINT_STATE, JOINT_TRAJECTORY,
                                         MARKER_ARRAY, POINT_STAMPED, POSE_ARRAY)
-from handshake_ros.wire import pose_array_cdr
+from handshake_ros.wire import joint_cdr, pose_array_cdr
 from handshake_ros.wire.cdr import backend, deserialize, from_cdr, serialize, to_cdr
 from handshake_ros.wire.converters import CODECS, decode, encode
 from handshake_ros.wire.errors import WireError
@@ -114,6 +114,82 @@ def test_pose_arrays_are_written_and_read_as_rosbags_does(frame_id, bodies, layo
     assert_same(value, from_cdr(big, POSE_ARRAY, CameraBodies))
     # Up to 3 bytes of padding after the poses are read, as rosbags reads them.
     assert_same(value, from_cdr(data + b'\x00' * 3, POSE_ARRAY, CameraBodies))
+
+
+NAME_SETS = [(), ('a',), ('ab', 'c'), ('RShoulderPitch', 'RShoulderRoll', 'RElbowYaw',
+                                       'RElbowRoll', 'RWristYaw'), ('épaule', 'coude', 'poignet')]
+
+
+def _both_ways(value, ros_type, fast_read):
+    """Our bytes equal rosbags'; both readers give the value; big-endian bytes and padded
+    ones still read (to rosbags and as rosbags does)."""
+    rosbags = serialize(encode(value, ros_type, backend()), ros_type)
+    data = to_cdr(value, ros_type)
+    assert data == rosbags
+    assert_same(value, from_cdr(data, ros_type))
+    assert_same(decode(deserialize(data, ros_type), ros_type), from_cdr(data, ros_type))
+    big = bytes(jazzy_typestore().serialize_cdr(deserialize(data, ros_type), ros_type,
+                                                little_endian=False))
+    assert fast_read(big) is None
+    assert_same(value, from_cdr(big, ros_type))
+    assert_same(value, from_cdr(data + b'\x00' * 3, ros_type))
+    with pytest.raises(WireError, match=f'{ros_type}: malformed CDR data'):
+        from_cdr(data + b'\x00' * 4, ros_type)
+
+
+@pytest.mark.parametrize('names', NAME_SETS)
+@pytest.mark.parametrize('velocities', [False, True])
+def test_joint_states_are_written_and_read_as_rosbags_does(names, velocities):
+    positions = RNG.normal(size=len(names))
+    value = JointStates(1_700_000_000.5, names, positions,
+                        RNG.normal(size=len(names)) if velocities else np.zeros(0))
+    _both_ways(value, JOINT_STATE, joint_cdr.read_joint_state)
+
+
+@pytest.mark.parametrize('names', NAME_SETS)
+@pytest.mark.parametrize('points', [0, 1, 6])
+def test_joint_trajectories_are_written_and_read_as_rosbags_does(names, points):
+    times = np.concatenate([[0.0], np.cumsum(RNG.uniform(0.01, 0.2, max(points - 1, 0)))])[:points]
+    value = ArmTrajectory(12.125, names, times, RNG.normal(size=(points, len(names))))
+    _both_ways(value, JOINT_TRAJECTORY, joint_cdr.read_joint_trajectory)
+
+
+def test_joint_trajectory_bytes_from_other_publishers_read_past_velocities():
+    # MoveIt and ros2_control fill velocities and accelerations; they are read past.
+    value = ArmTrajectory(3.0, ('a', 'b'), np.array([0.5, 1.0]), RNG.normal(size=(2, 2)))
+    message = encode(value, JOINT_TRAJECTORY, backend())
+    for point in message.points:
+        point.velocities = RNG.normal(size=2)
+        point.accelerations = RNG.normal(size=2)
+        point.effort = RNG.normal(size=1)
+    data = serialize(message, JOINT_TRAJECTORY)
+    assert joint_cdr.read_joint_trajectory(data) is not None     # read here, not by rosbags
+    assert_same(value, from_cdr(data, JOINT_TRAJECTORY))
+
+
+def test_joint_bytes_that_do_not_fit_name_the_field():
+    good = to_cdr(ArmTrajectory(3.0, ('a', 'b'), np.array([0.5, 1.0]),
+                                np.array([[0.1, 0.2], [0.3, np.pi]])), JOINT_TRAJECTORY)
+    # A ragged point (one position dropped: the count says 1) is named as rosbags' is.
+    message = deserialize(good, JOINT_TRAJECTORY)
+    message.points[1].positions = np.array([0.3])
+    with pytest.raises(WireError, match=r'points\[1\]\.positions: expected 2 values'):
+        from_cdr(serialize(message, JOINT_TRAJECTORY), JOINT_TRAJECTORY)
+    message.points[1].positions = np.array([0.3, np.inf])
+    with pytest.raises(WireError, match=r'points\[1\]\.positions\[1\]: not finite'):
+        from_cdr(serialize(message, JOINT_TRAJECTORY), JOINT_TRAJECTORY)
+    with pytest.raises(WireError, match=r'points\[1\]\.time_from_start runs past the end'):
+        joint_cdr.read_joint_trajectory(good[:-4])
+    with pytest.raises(WireError, match=r'joint_names\[0\]: a string without its closing'):
+        joint_cdr.read_joint_trajectory(good.replace(b'a\x00', b'aa'))
+    state = to_cdr(JointStates(1.0, ('a',), np.array([0.5]), np.zeros(0)), JOINT_STATE)
+    with pytest.raises(WireError, match=r'sensor_msgs/msg/JointState: .*position runs past'):
+        joint_cdr.read_joint_state(state[:-12])
+    message = encode(JointStates(1.0, ('a',), np.array([0.5]), np.zeros(0)), JOINT_STATE,
+                     backend())
+    message.position = np.zeros(0)
+    with pytest.raises(WireError, match='1 names but 0 positions'):
+        from_cdr(serialize(message, JOINT_STATE), JOINT_STATE)
 
 
 def test_a_skeleton_read_from_bytes_can_be_changed_in_place():

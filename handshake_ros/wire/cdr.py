@@ -2,15 +2,15 @@
 
 Both runtimes send every message through these (the ros runtime hands rclpy the bytes),
 so what the in-process tests exercise is what crosses DDS on a ROS machine (rosbags'
-Jazzy typestore, little-endian CDR). PoseArrays, the camera frame and the skeleton, are
-read and written as one numpy array (wire/pose_array_cdr.py), to the same bytes.
+Jazzy typestore, little-endian CDR). The messages of every frame, PoseArrays (the camera
+frame, the skeleton), JointState and JointTrajectory, are written and read without
+rosbags' message objects (wire/pose_array_cdr.py, wire/joint_cdr.py), to the same bytes.
 """
 import struct
 
 from rosbags.serde import SerdeError
 
-from handshake_ros.wire import pose_array_cdr
-from handshake_ros.wire.backend import join_seconds, RosbagsBackend
+from handshake_ros.wire.backend import RosbagsBackend
 from handshake_ros.wire.converters import codec, decoding
 from handshake_ros.wire.errors import WireError
 from handshake_ros.wire.typestore import jazzy_typestore
@@ -60,17 +60,16 @@ def deserialize(data, ros_type):
 def to_cdr(value, ros_type):
     """CDR bytes of a domain value as `ros_type` (see converters for the layouts)."""
     entry = codec(type(value), ros_type)
-    if entry.pose_fields is not None:
-        return pose_array_cdr.write(*entry.pose_fields(value))
+    if entry.write_cdr is not None:
+        return entry.write_cdr(value)
     return serialize(entry.encode(value, backend()), ros_type)
 
 
 def from_cdr(data, ros_type, domain_type=None):
     """The domain value of CDR bytes; `domain_type` as in converters.decode."""
     entry = decoding(ros_type, domain_type)
-    if entry.from_poses is not None:
-        fields = pose_array_cdr.read(data)
-        if fields is not None:
-            sec, nanosec, frame_id, positions = fields
-            return entry.from_poses(join_seconds(sec, nanosec), frame_id, positions)
+    if entry.read_cdr is not None:
+        value = entry.read_cdr(data)
+        if value is not None:
+            return value
     return entry.decode(deserialize(data, ros_type))

@@ -29,6 +29,7 @@ from handshake_ros.core.messages import (ArmTrajectory, CameraBodies, HandPoint,
                                          JointStates, LAYOUTS, Skeleton)
 from handshake_ros.nodes.topics import (JOINT_ANGLES_WITH_SPEED, JOINT_STATE, JOINT_TRAJECTORY,
                                         MARKER_ARRAY, POINT_STAMPED, POSE_ARRAY)
+from handshake_ros.wire import joint_cdr, pose_array_cdr
 from handshake_ros.wire.backend import join_seconds, split_seconds
 from handshake_ros.wire.errors import WireError
 
@@ -77,11 +78,12 @@ class Codec:
     ros_type: str
     encode: Callable
     decode: Optional[Callable]
-    #: PoseArray only: value -> (sec, nanosec, frame_id, (n, 3) positions), checked, and
-    #: (stamp, frame_id, positions) -> value; wire/cdr.py reads and writes their bytes
-    #: itself (wire/pose_array_cdr.py).
-    pose_fields: Optional[Callable] = None
-    from_poses: Optional[Callable] = None
+    #: value -> CDR bytes and CDR bytes -> value (None for bytes it leaves to rosbags:
+    #: not little-endian), for the types sent every frame, written without rosbags'
+    #: message objects (wire/pose_array_cdr.py, wire/joint_cdr.py); wire/cdr.py uses
+    #: them where given, else `encode` / `decode` and rosbags.
+    write_cdr: Optional[Callable] = None
+    read_cdr: Optional[Callable] = None
 
 
 # ---------------------------------------------------------------- checks and small parts
@@ -214,6 +216,18 @@ def skeleton_from_poses(stamp, frame_id, positions):
     return Skeleton(stamp=stamp, frame_id=frame_id, joints=joints)
 
 
+def write_skeleton_poses(value):
+    return pose_array_cdr.write(*skeleton_pose_fields(value))
+
+
+def read_skeleton_poses(data):
+    fields = pose_array_cdr.read(data)
+    if fields is None:
+        return None
+    sec, nanosec, frame_id, positions = fields
+    return skeleton_from_poses(join_seconds(sec, nanosec), frame_id, positions)
+
+
 def decode_skeleton_poses(message):
     if len(message.poses) != NUM_UPPER:     # before reading a pose
         raise WireError(f'poses: expected {NUM_UPPER} poses, got {len(message.poses)}')
@@ -295,6 +309,18 @@ def camera_bodies_from_poses(stamp, frame_id, positions):
     return CameraBodies(stamp=stamp, frame_id=frame_id, layout=layout,
                         body_ids=tuple(range(bodies)),
                         joints=positions.reshape(bodies, per_body, 3))
+
+
+def write_camera_poses(value):
+    return pose_array_cdr.write(*camera_pose_fields(value))
+
+
+def read_camera_poses(data):
+    fields = pose_array_cdr.read(data)
+    if fields is None:
+        return None
+    sec, nanosec, frame_id, positions = fields
+    return camera_bodies_from_poses(join_seconds(sec, nanosec), frame_id, positions)
 
 
 def decode_camera_poses(message):
@@ -393,23 +419,31 @@ def decode_hand_point(message):
 
 # ---------------------------------------------------------------- JointStates
 
-def encode_joint_states(value, backend):
+def joint_states_fields(value):
+    """(sec, nanosec, frame_id, names, positions, velocities) of JointStates, checked."""
     positions = _array(value.positions, (None,), 'JointStates.positions')
     names = _names(value.names, len(positions), 'JointStates.names', 'positions')
     velocities = _array(value.velocities, (None,), 'JointStates.velocities')
     if len(velocities) not in (0, len(positions)):
         raise WireError(f'JointStates.velocities: expected 0 or {len(positions)} values, '
                         f'got {len(velocities)}')
-    return backend.make(JOINT_STATE, header=_header(backend, value, frame_id=''),
-                        name=list(names), position=backend.array(positions, 'float64'),
+    return (*split_seconds(value.stamp, 'JointStates.stamp'), '', names, positions,
+            velocities)
+
+
+def encode_joint_states(value, backend):
+    _, _, frame_id, names, positions, velocities = joint_states_fields(value)
+    return backend.make(JOINT_STATE, header=_header(backend, value, frame_id), name=list(names),
+                        position=backend.array(positions, 'float64'),
                         velocity=backend.array(velocities, 'float64'),
                         effort=backend.array((), 'float64'))
 
 
-def decode_joint_states(message):
-    positions = _array(message.position, (None,), 'position')
-    names = _names(message.name, len(positions), 'name', 'positions')
-    velocities = _array(message.velocity, (None,), 'velocity', allow_nan=True)
+def joint_states_from_fields(stamp, names, positions, velocities):
+    """JointStates of a JointState's stamp, names, positions and velocities (sequences)."""
+    positions = _array(positions, (None,), 'position')
+    names = _names(names, len(positions), 'name', 'positions')
+    velocities = _array(velocities, (None,), 'velocity', allow_nan=True)
     if len(velocities) not in (0, len(positions)):
         raise WireError(f'velocity: expected 0 or {len(positions)} values (one per name), '
                         f'got {len(velocities)}')
@@ -417,11 +451,31 @@ def decode_joint_states(message):
         # ros2_control's joint_state_broadcaster fills interfaces a position-only
         # controller lacks with NaN: the velocities are unknown, the positions still good.
         velocities = np.zeros(0)
-    return JointStates(stamp=_stamp(message.header), names=names, positions=positions,
-                       velocities=velocities)
+    return JointStates(stamp=stamp, names=names, positions=positions, velocities=velocities)
+
+
+def decode_joint_states(message):
+    return joint_states_from_fields(_stamp(message.header), message.name, message.position,
+                                    message.velocity)
+
+
+def write_joint_states(value):
+    return joint_cdr.write_joint_state(*joint_states_fields(value))
+
+
+def read_joint_states(data):
+    fields = joint_cdr.read_joint_state(data)
+    if fields is None:
+        return None
+    sec, nanosec, _, names, positions, velocities = fields
+    return joint_states_from_fields(join_seconds(sec, nanosec), names, positions, velocities)
 
 
 # ---------------------------------------------------------------- ArmTrajectory
+
+#: The longest time from the start builtin_interfaces/Duration holds (int32 sec).
+_MAX_DURATION_S = 2.0 ** 31 - 1.0
+
 
 def _check_times(times, field):
     """Times >= 0 and strictly increasing (in floats: a command holds a few points). A
@@ -436,56 +490,89 @@ def _check_times(times, field):
                             f'{values[k - 1]} then {values[k]}')
 
 
-def encode_arm_trajectory(value, backend):
+def arm_trajectory_fields(value):
+    """(sec, nanosec, frame_id, names, durations, positions) of an ArmTrajectory, checked;
+    durations are (sec, nanosec) per point."""
     times = _array(value.times, (None,), 'ArmTrajectory.times')
     _check_times(times, 'ArmTrajectory.times')
     names = _names(value.names, None, 'ArmTrajectory.names', '')
     positions = _array(value.positions, (len(times), len(names)), 'ArmTrajectory.positions')
-    # Every field given: the class called directly (a command per control frame).
+    return (*split_seconds(value.stamp, 'ArmTrajectory.stamp'), '', names,
+            _durations(times), positions)
+
+
+def _durations(times):
+    """(sec, nanosec) of checked times (finite, >= 0, increasing), as split_seconds splits
+    them, in one pass (a command's every point)."""
+    if times.size and not times[-1] <= _MAX_DURATION_S:
+        raise WireError(f'ArmTrajectory.times[{times.size - 1}]: {times[-1]} s does not fit '
+                        f'builtin_interfaces int32 sec')
+    durations = []
+    for time in times.tolist():
+        sec = math.floor(time)
+        nanosec = round((time - sec) * 1e9)
+        durations.append((sec, nanosec) if nanosec < 1_000_000_000 else (sec + 1, 0))
+    return durations
+
+
+def encode_arm_trajectory(value, backend):
+    _, _, frame_id, names, durations, positions = arm_trajectory_fields(value)
+    # Every field given: the classes called directly (a command per control frame).
     point, empty = backend.message_class(JOINT_TRAJECTORY_POINT), backend.empty
+    duration = backend.message_class('builtin_interfaces/msg/Duration')
     points = [point(positions=row, velocities=empty('float64'),
                     accelerations=empty('float64'), effort=empty('float64'),
-                    time_from_start=duration)
-              for row, duration in zip(backend.rows(positions, 'float64'),
-                                       backend.durations(times.tolist(),
-                                                         'ArmTrajectory.times'))]
-    return backend.make(JOINT_TRAJECTORY, header=_header(backend, value, frame_id=''),
+                    time_from_start=duration(sec=point_sec, nanosec=point_nanosec))
+              for row, (point_sec, point_nanosec) in zip(backend.rows(positions, 'float64'),
+                                                         durations)]
+    return backend.make(JOINT_TRAJECTORY, header=_header(backend, value, frame_id),
                         joint_names=list(names), points=points)
 
 
-def decode_arm_trajectory(message):
-    names = _names(message.joint_names, None, 'joint_names', '')
-    points = message.points
+def arm_trajectory_from_rows(stamp, names, rows, times):
+    """The ArmTrajectory of a JointTrajectory's stamp, joint names, points' positions (a
+    sequence per point) and times from the start (seconds)."""
+    names = _names(names, None, 'joint_names', '')
     # All rows at once; any defect (a ragged, short or non-finite row) is then found and
-    # named by the loop below.
+    # named point by point.
     try:
-        positions = np.array([point.positions for point in points], dtype=np.float64)
+        positions = np.array(rows, dtype=np.float64)
     except (TypeError, ValueError):
         positions = None
-    if positions is not None and positions.shape == (len(points), len(names)) \
-            and np.logical_and.reduce(np.isfinite(positions), axis=None):
-        times = np.array([join_seconds(point.time_from_start.sec,
-                                       point.time_from_start.nanosec) for point in points])
-        _check_times(times, 'points.time_from_start')
-        return ArmTrajectory(stamp=_stamp(message.header), names=names, times=times,
-                             positions=positions)
-    return _decode_arm_trajectory_by_point(message, names)
-
-
-def _decode_arm_trajectory_by_point(message, names):
-    times = np.empty(len(message.points))
-    positions = np.empty((len(message.points), len(names)))
-    for k, point in enumerate(message.points):
-        field = f'points[{k}]'
-        row = _sequence(point.positions)
-        if len(row) != len(names):
-            raise WireError(f'{field}.positions: expected {len(names)} values (one per '
-                            f'joint name), got {len(row)}')
-        positions[k] = _array(row, (len(names),), f'{field}.positions')
-        times[k] = join_seconds(point.time_from_start.sec, point.time_from_start.nanosec)
+    if positions is None or positions.shape != (len(rows), len(names)) \
+            or not np.logical_and.reduce(np.isfinite(positions), axis=None):
+        positions = np.empty((len(rows), len(names)))
+        for k, row in enumerate(rows):
+            field = f'points[{k}]'
+            row = _sequence(row)
+            if len(row) != len(names):
+                raise WireError(f'{field}.positions: expected {len(names)} values (one per '
+                                f'joint name), got {len(row)}')
+            positions[k] = _array(row, (len(names),), f'{field}.positions')
+    times = np.array(times, dtype=np.float64).reshape(-1)
     _check_times(times, 'points.time_from_start')
-    return ArmTrajectory(stamp=_stamp(message.header), names=names, times=times,
-                         positions=positions)
+    return ArmTrajectory(stamp=stamp, names=names, times=times, positions=positions)
+
+
+def decode_arm_trajectory(message):
+    points = message.points
+    return arm_trajectory_from_rows(
+        _stamp(message.header), message.joint_names, [point.positions for point in points],
+        [join_seconds(point.time_from_start.sec, point.time_from_start.nanosec)
+         for point in points])
+
+
+def write_arm_trajectory(value):
+    return joint_cdr.write_joint_trajectory(*arm_trajectory_fields(value))
+
+
+def read_arm_trajectory(data):
+    fields = joint_cdr.read_joint_trajectory(data)
+    if fields is None:
+        return None
+    sec, nanosec, _, names, rows, durations = fields
+    return arm_trajectory_from_rows(join_seconds(sec, nanosec), names, rows,
+                                    [join_seconds(*duration) for duration in durations])
 
 
 # ---------------------------------------------------------------- JointAngles (naoqi)
@@ -528,14 +615,16 @@ def decode_joint_angles(message):
 
 CODECS = {(codec.domain_type, codec.ros_type): codec for codec in (
     Codec(Skeleton, POSE_ARRAY, encode_skeleton_poses, decode_skeleton_poses,
-          skeleton_pose_fields, skeleton_from_poses),
+          write_skeleton_poses, read_skeleton_poses),
     Codec(Skeleton, MARKER_ARRAY, encode_skeleton_markers, None),
     Codec(CameraBodies, POSE_ARRAY, encode_camera_poses, decode_camera_poses,
-          camera_pose_fields, camera_bodies_from_poses),
+          write_camera_poses, read_camera_poses),
     Codec(CameraBodies, MARKER_ARRAY, encode_camera_markers, decode_camera_markers),
     Codec(HandPoint, POINT_STAMPED, encode_hand_point, decode_hand_point),
-    Codec(JointStates, JOINT_STATE, encode_joint_states, decode_joint_states),
-    Codec(ArmTrajectory, JOINT_TRAJECTORY, encode_arm_trajectory, decode_arm_trajectory),
+    Codec(JointStates, JOINT_STATE, encode_joint_states, decode_joint_states,
+          write_joint_states, read_joint_states),
+    Codec(ArmTrajectory, JOINT_TRAJECTORY, encode_arm_trajectory, decode_arm_trajectory,
+          write_arm_trajectory, read_arm_trajectory),
     Codec(JointAngles, JOINT_ANGLES_WITH_SPEED, encode_joint_angles, decode_joint_angles),
 )}
 

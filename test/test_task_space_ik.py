@@ -125,6 +125,7 @@ def test_warm_started_stream_reaches_the_optimum_of_every_frame(romeo):
     target_cov = np.eye(3) * 1e-4
     ik, tight = TaskSpaceIk(romeo), TaskSpaceIk(romeo, step_tolerance=1e-12, max_iterations=200)
     start, goal = mean.copy(), np.clip(mean + rng.uniform(-0.6, 0.6, 4), romeo.lower, romeo.upper)
+    exacts = []
     for s in np.linspace(0.0, 1.0, 60):
         target = romeo.forward(start + s * (goal - start)) + rng.normal(0.0, 0.003, 3)
         solution = ik.solve(target, target_cov, mean, cov)
@@ -136,6 +137,14 @@ def test_warm_started_stream_reaches_the_optimum_of_every_frame(romeo):
         assert solution.covariance == pytest.approx(
             gauss_newton_covariance(romeo, solution.joints, target_cov, cov), rel=1e-9)
         assert np.array_equal(solution.covariance, solution.covariance.T)
+        exacts.append(exact)
+    # The covariance is computed when first asked, from the solve's own precision (not a
+    # buffer the solves after it reuse).
+    first = exacts[0]
+    assert 'covariance' not in vars(first)
+    assert first.covariance == pytest.approx(
+        gauss_newton_covariance(romeo, first.joints, target_cov, cov), rel=1e-9)
+    assert first.covariance is first.covariance
 
 
 def test_newton_steps_reach_the_gauss_newton_optimum_in_fewer_iterations(romeo):

@@ -229,9 +229,8 @@ class ReferenceIk:
         position, jacobian = self.kinematics.position_and_jacobian(joints)
         information = _precision(prior_cov, len(joints)) \
             + jacobian.T @ _precision(target_cov, 3) @ jacobian
-        covariance = np.linalg.inv(information)
         residual = float(np.linalg.norm(position - np.asarray(target, float)))
-        return IkSolution(joints=joints, covariance=0.5 * (covariance + covariance.T),
+        return IkSolution(joints=joints, precision=information,
                           position=position, residual=residual, reachable=residual <= 0.01,
                           iterations=0)
 

@@ -22,6 +22,7 @@ would be shorter than the tolerance, extrapolated from the last two. The bound l
 (an exact box-constrained step, in plain floats) runs only when a step leaves the box.
 """
 from dataclasses import dataclass
+import functools
 import math
 
 import numpy as np
@@ -33,11 +34,18 @@ from handshake_ros.robots.arm_kinematics import CROSS_TENSOR
 @dataclass(frozen=True)
 class IkSolution:
     joints: np.ndarray      # (n,) y*
-    covariance: np.ndarray  # (n, n) Laplace covariance at y*
+    precision: np.ndarray   # (n, n) Sigma_y^-1 + J^T Sigma_x^-1 J at y* (Gauss-Newton)
     position: np.ndarray    # (3,) f(y*)
     residual: float         # |f(y*) - x*| in metres
     reachable: bool         # residual within the solver's reach tolerance
     iterations: int         # steps computed (one shorter than the tolerance is not taken)
+
+    @functools.cached_property
+    def covariance(self):
+        """(n, n) Laplace covariance at y*, the precision's inverse: computed when first
+        asked, as the controller follows the posterior mean and does not ask."""
+        covariance = _solve_pd(self.precision, np.eye(len(self.joints)))
+        return 0.5 * (covariance + covariance.T)
 
 
 #: The longest Gauss-Newton step (rad) whose predicted residual weights the curvature
@@ -465,13 +473,12 @@ class TaskSpaceIk:
         self._grams = ((gram, hessian, gradient), spare)
         self._face = tuple(hint)
         self._last, self._stacked = (y, y_list, position, jacobian), stacked
-        covariance = _solve_pd(hessian, eye)
         # |f(y) - x*|: the root-frame error, still in the stack if y was linearized last.
         residual = math.hypot(*(raw_error if stacked else position - goal).tolist())
         self._open = residual > self.reach_tolerance
         position = position - self._translation if self._rotation is None \
             else self._rotation.T @ (position - self._translation)
-        return IkSolution(joints=y.copy(), covariance=0.5 * (covariance + covariance.T),
+        return IkSolution(joints=y.copy(), precision=hessian.copy(),
                           position=position, residual=residual,
                           reachable=residual <= self.reach_tolerance, iterations=iterations)
 

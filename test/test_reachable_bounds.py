@@ -48,6 +48,14 @@ def test_the_ik_keeps_to_its_bounds_and_moves_a_warm_start_onto_them(elenoide):
         ik.solve(target, 1e-6, mean, np.eye(4), bounds=(lower[:3], upper))
     with pytest.raises(ValueError, match='IK bounds must be two finite'):
         ik.solve(target, 1e-6, mean, np.eye(4), bounds=(lower, upper + np.nan))
+    # Bounds past the joint limits are cut to them (lists as well as arrays): the solve
+    # within the limits alone; an inverted box is the point at its lower side.
+    wide = ik.solve(target, 1e-6, mean, np.eye(4), start=mean,
+                    bounds=((profile.lower - 1).tolist(), (profile.upper + 1).tolist()))
+    alone = TaskSpaceIk(kinematics).solve(target, 1e-6, mean, np.eye(4), start=mean)
+    assert np.array_equal(wide.joints, alone.joints)
+    point = ik.solve(target, 1e-6, mean, np.eye(4), bounds=(upper + 9.0, lower))
+    assert np.array_equal(point.joints, profile.upper)
 
 
 def test_a_late_arm_aims_closer_than_clamping_its_way_to_the_final_posture(elenoide):

@@ -166,6 +166,20 @@ def _bounded_step(inverse, free_step, y, bounds, face=()):
             held.append(j), fixed.append(low - y[j]), sides.append(1.0)
         elif high - y[j] <= FACE_TOLERANCE:
             held.append(j), fixed.append(high - y[j]), sides.append(-1.0)
+    if len(held) == 1:
+        # One joint on its face, most bounded steps of a solve: the walk's first pass,
+        # written out. Its result when no free joint leaves the box and the model pushes
+        # the held joint outwards; else the walk.
+        j, t = held[0], fixed[0]
+        weight = (t - free_step[j]) / inverse[j][j]
+        if sides[0] * weight >= 0.0:
+            target = [x + row[j] * weight for x, row in zip(free_step, inverse)]
+            target[j] = t
+            for i, start, change, (low, high) in zip(joints, y, target, bounds):
+                if i != j and not low <= start + change <= high:
+                    break
+            else:
+                return target, held
     for j, t in zip(held, fixed):
         step[j] = t
     for _ in range(4 * len(free_step)):
@@ -265,25 +279,30 @@ class TaskSpaceIk:
         """Forget the warm start (a new interaction)."""
         self._last, self._stacked, self._open, self._face = None, False, False, ()
 
-    def _start(self, start, mean, lower, upper):
+    def _start(self, start, mean, bounds):
         if start is not None:
             start = np.asarray(start, dtype=float)
             if start.shape != mean.shape or not _finite(start):
                 raise ValueError(f'IK start must be a finite ({mean.shape[0]},) vector')
-        return np.minimum(np.maximum(mean if start is None else start, lower), upper)
+        values = (mean if start is None else start).tolist()
+        return np.array([min(max(value, low), high)
+                         for value, (low, high) in zip(values, bounds)])
 
     def _box(self, bounds):
-        """(lower, upper, bounds as float pairs) of a solve: the joint limits, or
-        `bounds` (lower, upper) within them."""
+        """The (low, high) float pairs of a solve: the joint limits, or `bounds` (lower,
+        upper) within them (in floats: two vectors of a few joints)."""
         if bounds is None:
-            return self._lower, self._upper, self._bounds
+            return self._bounds
         lower, upper = (np.asarray(b, dtype=float) for b in bounds)
         if lower.shape != (self._n,) or upper.shape != (self._n,) or not (
                 _finite(lower) and _finite(upper)):
             raise ValueError(f'IK bounds must be two finite ({self._n},) vectors')
-        lower = np.minimum(np.maximum(lower, self._lower), self._upper)
-        upper = np.maximum(np.minimum(upper, self._upper), lower)
-        return lower, upper, tuple(zip(lower.tolist(), upper.tolist()))
+        lower, upper = lower.tolist(), upper.tolist()
+        box = []
+        for low, high, (limit_low, limit_high) in zip(lower, upper, self._bounds):
+            low = min(max(low, limit_low), limit_high)
+            box.append((low, max(min(high, limit_high), low)))
+        return tuple(box)
 
     def solve(self, target, target_cov, prior_mean, prior_cov, start=None, bounds=None):
         """The MAP joints for hand target x* (3,) with covariance Sigma_x (a variance, (3,)
@@ -338,7 +357,7 @@ class TaskSpaceIk:
             else self._rotation @ target + self._translation
         (gram, hessian, gradient), spare = self._grams
         stacked, self._stacked = self._stacked, False   # (until this call returns)
-        lower, upper, bounds = self._box(bounds)
+        bounds = self._box(bounds)
         if start is None and self._last is not None and not _leaves(self._last[1], bounds):
             # The warm start's linearization is still valid; its Jacobian may still be in
             # the stack.
@@ -347,7 +366,7 @@ class TaskSpaceIk:
                 raw_jacobian[...] = jacobian
         else:
             y = self._start(self._last[0] if start is None and self._last is not None
-                            else start, mean, lower, upper)
+                            else start, mean, bounds)
             y_list = y.tolist()
             position, jacobian = self._linearize(y)
             raw_jacobian[...] = jacobian

@@ -49,6 +49,8 @@ def test_bench_json_has_the_documented_schema(bench):
     assert bench['stages_not_run'] == []
     assert _is_percentiles(bench['reference']['total_ours_same_frames'])
     assert bench['training'] is None
+    probe = bench['machine']['speed_probe_us']
+    assert set(probe) == {'before', 'after'} and all(v > 0 for v in probe.values())
 
 
 def test_bench_sees_every_frame_and_both_approaches_agree(bench):

@@ -203,11 +203,13 @@ def run(args):
                                                    skeleton_episodes, STAGES,
                                                    synthetic_recordings)
     from handshake_ros.benchmarks.promp_peer import benchmark_promp_peer
+    from handshake_ros.benchmarks.report import machine
     from handshake_ros.core.promp import ProMP
     from handshake_ros.evaluation.replay_memory import replay_memory
     from handshake_ros.learning.hand_predictor import load_predictor
     from handshake_ros.robots.robot_profile import load_profile
     folder = _checked(args)
+    machine_before = machine()
     logging.getLogger('handshake_ros.sim.fake_robot').setLevel(logging.ERROR)
     path = folder / PREDICTOR_FILE
     model = load_predictor(path)
@@ -292,6 +294,9 @@ def run(args):
         'ik_p99_iterations': ik['ik_p99_iterations'],
         'section_seconds': seconds,
         'promp_peer': peer,
+        'machine': {**machine_before, 'speed_probe_us': {
+            'before': machine_before['speed_probe_us'],
+            'after': machine()['speed_probe_us']}},
     }
     result['goals'] = goals(result)
     _report(result)
@@ -327,6 +332,10 @@ def _report(result):
     _print_table(result['stages'], result['stage_groups'])
     if result['stages_not_run']:
         print(f'not run on these frames: {", ".join(result["stages_not_run"])}')
+    probe = result['machine']['speed_probe_us']
+    print(f'machine: {result["machine"]["cpus"]} cores, load {result["machine"]["load_1min"]}; '
+          f'speed probe {probe["before"]} us before, {probe["after"]} us after (a fixed '
+          f'workload of floats and 4x4 numpy calls: a larger number is a slower spell)')
     print(f'total (bare controller): p50 {total["p50_us"]} us, p99 {total["p99_us"]} us '
           f'(goal p99 <= {GOAL_TOTAL_P99_US:.0f} us: '
           f'{"met" if total["p99_us"] <= GOAL_TOTAL_P99_US else "not met"})')

@@ -17,8 +17,9 @@ def speed_probe_us():
     latency is made of: interpreter work on floats and calls of numpy on 4x4 arrays.
 
     The same code measured minutes apart on a shared virtual machine runs at speeds up to
-    twice apart, with the load average saying nothing of it: the probe, taken beside a
-    benchmark, tells a slow spell from a slower change."""
+    twice apart, with the load average saying nothing of it. A rough gauge, taken for a
+    fraction of a second beside a benchmark: a probe twice as slow marks a slow spell,
+    an equal one does not prove an equal machine over the whole run."""
     matrix = np.eye(4) + 0.1
 
     def work():

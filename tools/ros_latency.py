@@ -17,6 +17,7 @@ processes share this machine's clock.
 import argparse
 import os
 from pathlib import Path
+import shlex
 import sys
 import tempfile
 import threading
@@ -56,6 +57,9 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as folder:
         recording = args.input or str(synthetic_recordings(Path(folder), 2, seed=5)[0])
         result = measure(recording, args.robot, args.frames, args.composed)
+    # The command as run, so that a results file says how to make it again.
+    result['command'] = shlex.join(['python', 'tools/ros_latency.py',
+                                    *(sys.argv[1:] if argv is None else argv)])
     write_report(result, args.json)
     return 0
 
@@ -117,8 +121,6 @@ def measure(recording, robot, frames, composed=False):
         rclpy.try_shutdown(context=context)
     result = _figures(np.array(skeleton_stamps), commands, ready)
     result['mode'] = 'composed' if composed else 'one process per node'
-    if composed:
-        result['command'] += ' --composed'
     return result
 
 
@@ -146,9 +148,7 @@ def _figures(camera, commands, ready):
                 'max_ms': round(float(values.max()), 2)}
     return {'frames': int(len(camera)), 'commands': len(published),
             'published': percentiles(published), 'received': percentiles(received),
-            'nodes_ready_s': {name: round(seconds, 2) for name, seconds in ready.items()},
-            'command': 'python tools/ros_latency.py --frames 1000 '
-                       '--json results/ros_latency.json'}
+            'nodes_ready_s': {name: round(seconds, 2) for name, seconds in ready.items()}}
 
 
 if __name__ == '__main__':

@@ -258,8 +258,7 @@ class TaskSpaceIk:
         # (Wx R^T, 0, Wy): the zero block skips the Jacobian's angular rows.
         self._whitening = np.zeros((3 + n, 6 + n))
         self._target_key = self._prior_key = self._cross_map = self._prior_trace = None
-        self._lower, self._upper = kinematics.lower.copy(), kinematics.upper.copy()
-        self._bounds = tuple(zip(self._lower.tolist(), self._upper.tolist()))
+        self._bounds = tuple(zip(kinematics.lower.tolist(), kinematics.upper.tolist()))
         self._eye = np.eye(n)
         # The unwhitened stack [[J, e], [J_angular, 0], [I, y - mu]] (J, e in the root frame),
         # the whitened one [S | r] and two Gram matrices [S | r]^T [S | r] with views of

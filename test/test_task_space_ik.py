@@ -296,12 +296,14 @@ def test_bad_covariances_and_starts_are_clear_errors(romeo):
     assert ik.solve(target, 1e-4, mean, cov).residual < 1e-2
 
 
-def test_the_bounded_step_is_the_box_constrained_minimiser():
+def test_the_bounded_step_is_the_box_constrained_minimiser(romeo):
     """The step that leaves the joint box minimises its quadratic model within the box
     (checked against L-BFGS-B on random models, joints on and off the bounds)."""
     from scipy.optimize import minimize
 
     from handshake_ros.robots.task_space_ik import _bounded_step
+    from scipy.linalg import lapack
+    solver = TaskSpaceIk(romeo)
     rng = np.random.default_rng(9)
     for _ in range(100):
         a = rng.normal(size=(4, 4))
@@ -331,6 +333,12 @@ def test_the_bounded_step_is_the_box_constrained_minimiser():
                                    (-np.linalg.solve(matrix, gradient)).tolist(), y.tolist(),
                                    list(zip(lower, upper)), face)
         assert np.allclose(started, step, atol=1e-9)
+        # The solver's own entry, one column of A^-1 from the factor of its free step's
+        # solve where one joint stays held: the same minimiser.
+        factor, free, _ = lapack.dposv(matrix, gradient)
+        solver_step, _ = solver._box_step(factor, matrix, (-free).tolist(), y.tolist(),
+                                          list(zip(lower, upper)), face)
+        assert np.allclose(solver_step, step, atol=1e-9)
 
 
 class PreviousIk(TaskSpaceIk):

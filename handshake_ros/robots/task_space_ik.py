@@ -126,6 +126,20 @@ def _leaves(values, bounds):
     return False
 
 
+def _clamped_sum(values, steps, bounds):
+    """values + steps, each clamped to its (low, high) in `bounds`, as floats (as
+    min(max(v, low), high), without two builtin calls a joint)."""
+    clamped = []
+    for value, step, (low, high) in zip(values, steps, bounds):
+        value += step
+        if low > value:
+            value = low
+        if high < value:
+            value = high
+        clamped.append(value)
+    return clamped
+
+
 def _small_solve(matrix, rhs):
     """x with matrix @ x = rhs for a small positive definite matrix, lists of floats
     (Gaussian elimination: no numpy calls for a 1x1 or 2x2 system)."""
@@ -144,6 +158,36 @@ def _small_solve(matrix, rhs):
     return solution
 
 
+def _held_face(face, y, bounds):
+    """(joints, steps to their bound, sides) of the joints of `face` that y is on
+    (within FACE_TOLERANCE of a bound; side 1 the lower one, -1 the upper)."""
+    held, fixed, sides = [], [], []
+    for j in face:
+        low, high = bounds[j]
+        if y[j] - low <= FACE_TOLERANCE:
+            held.append(j), fixed.append(low - y[j]), sides.append(1.0)
+        elif high - y[j] <= FACE_TOLERANCE:
+            held.append(j), fixed.append(high - y[j]), sides.append(-1.0)
+    return held, fixed, sides
+
+
+def _one_face_step(column, free_step, y, bounds, j, t, side):
+    """The box minimiser with joint j alone held, at step t on its bound (`side` as in
+    _held_face), given `column`, the j-th column of A^-1: the first pass of
+    _bounded_step's walk, written out for most bounded steps of a solve. None unless no
+    free joint leaves the box and the model pushes joint j outwards (the walk decides
+    then)."""
+    weight = (t - free_step[j]) / column[j]
+    if not side * weight >= 0.0:
+        return None
+    target = [x + c * weight for x, c in zip(free_step, column)]
+    target[j] = t
+    for i, start, change, (low, high) in zip(range(len(target)), y, target, bounds):
+        if i != j and not low <= start + change <= high:
+            return None
+    return target
+
+
 def _bounded_step(inverse, free_step, y, bounds, face=()):
     """(step, held) as lists: the minimiser d of the quadratic model q(d) = g.d + d.A.d / 2
     over the joint box, lower <= y + d <= upper, given its unconstrained minimiser
@@ -159,27 +203,13 @@ def _bounded_step(inverse, free_step, y, bounds, face=()):
     starting there saves walking to it again. The minimiser is the same (the model is
     strictly convex); only the path to it is shorter."""
     joints = range(len(free_step))
-    step, held, fixed, sides, weights = [0.0] * len(free_step), [], [], [], []
-    for j in face:
-        low, high = bounds[j]
-        if y[j] - low <= FACE_TOLERANCE:
-            held.append(j), fixed.append(low - y[j]), sides.append(1.0)
-        elif high - y[j] <= FACE_TOLERANCE:
-            held.append(j), fixed.append(high - y[j]), sides.append(-1.0)
+    step, weights = [0.0] * len(free_step), []
+    held, fixed, sides = _held_face(face, y, bounds)
     if len(held) == 1:
-        # One joint on its face, most bounded steps of a solve: the walk's first pass,
-        # written out. Its result when no free joint leaves the box and the model pushes
-        # the held joint outwards; else the walk.
-        j, t = held[0], fixed[0]
-        weight = (t - free_step[j]) / inverse[j][j]
-        if sides[0] * weight >= 0.0:
-            target = [x + row[j] * weight for x, row in zip(free_step, inverse)]
-            target[j] = t
-            for i, start, change, (low, high) in zip(joints, y, target, bounds):
-                if i != j and not low <= start + change <= high:
-                    break
-            else:
-                return target, held
+        target = _one_face_step([row[held[0]] for row in inverse], free_step, y, bounds,
+                                held[0], fixed[0], sides[0])
+        if target is not None:
+            return target, held
     for j, t in zip(held, fixed):
         step[j] = t
     for _ in range(4 * len(free_step)):
@@ -277,6 +307,19 @@ class TaskSpaceIk:
     def reset(self):
         """Forget the warm start (a new interaction)."""
         self._last, self._stacked, self._open, self._face = None, False, False, ()
+
+    def _box_step(self, factor, system, free_step, y, bounds, face):
+        """_bounded_step on the model `system`, whose Cholesky factor `factor` (from the
+        solve of its free step) gives the one column of A^-1 a step with one joint held
+        needs: the whole inverse only for the walk."""
+        held, fixed, sides = _held_face(face, y, bounds)
+        if len(held) == 1:
+            j = held[0]
+            column = lapack.dpotrs(factor, self._eye[j])[0].tolist()
+            step = _one_face_step(column, free_step, y, bounds, j, fixed[0], sides[0])
+            if step is not None:
+                return step, held
+        return _bounded_step(_solve_pd(system, self._eye).tolist(), free_step, y, bounds, face)
 
     def _start(self, start, mean, bounds):
         if start is not None:
@@ -397,13 +440,13 @@ class TaskSpaceIk:
                 # The stack holds the current point. The residual the Gauss-Newton step
                 # d (held on the bounds it would cross) predicts is trusted for a short
                 # step only, else that step is taken.
-                _, solution, info = lapack.dposv(system, gradient)
+                factor, solution, info = lapack.dposv(system, gradient)
                 if info == 0:
                     np.negative(solution, out=predictor_step)
                     step_list = predictor_step.tolist()
                     if _leaves([a + b for a, b in zip(y_list, step_list)], bounds):
-                        step_list, hint = _bounded_step(_solve_pd(system, eye).tolist(),
-                                                        step_list, y_list, bounds, hint)
+                        step_list, hint = self._box_step(factor, system, step_list, y_list,
+                                                         bounds, hint)
                         predictor_step[...] = step_list
                     if math.hypot(*step_list) < TRUST_STEP:
                         # The weight Px e' = Wx^T (r + S d) for that residual e', as its
@@ -423,24 +466,22 @@ class TaskSpaceIk:
             if curvature is not None:
                 model = hessian + curvature
                 system = model if damping == 0.0 else model + damping * eye
-                _, solution, info = lapack.dposv(system, gradient)
+                factor, solution, info = lapack.dposv(system, gradient)
             elif not (refresh and stacked):
-                _, solution, info = lapack.dposv(system, gradient)
+                factor, solution, info = lapack.dposv(system, gradient)
             if info != 0 and curvature is not None:
                 model = hessian                     # not convex here: Gauss-Newton
                 system = model if damping == 0.0 else model + damping * eye
-                _, solution, info = lapack.dposv(system, gradient)
+                factor, solution, info = lapack.dposv(system, gradient)
             if info != 0:
                 raise np.linalg.LinAlgError('IK normal equations are not positive definite')
             candidate = y - solution
             candidate_list = candidate.tolist()
             if _leaves(candidate_list, bounds):
-                step, held = _bounded_step(_solve_pd(system, eye).tolist(),
-                                           [-x for x in solution.tolist()], y_list, bounds,
-                                           hint)
+                step, held = self._box_step(factor, system, [-x for x in solution.tolist()],
+                                            y_list, bounds, hint)
                 hint = held
-                candidate_list = [min(max(value + change, low), high) for value, change,
-                                  (low, high) in zip(y_list, step, bounds)]
+                candidate_list = _clamped_sum(y_list, step, bounds)
                 candidate, face = np.array(candidate_list), tuple(sorted(held))
             else:
                 face = None

@@ -9,7 +9,7 @@ from handshake_ros.core.messages import (ArmTrajectory, CameraBodies, HandPoint,
                                          JointStates, Skeleton)
 from handshake_ros.nodes.topics import (JOINT_ANGLES_WITH_SPEED, JOINT_STATE, JOINT_TRAJECTORY,
                                         MARKER_ARRAY, POINT_STAMPED, POSE_ARRAY)
-from handshake_ros.wire import joint_cdr, pose_array_cdr
+from handshake_ros.wire import joint_cdr, point_stamped_cdr, pose_array_cdr
 from handshake_ros.wire.cdr import backend, deserialize, from_cdr, serialize, to_cdr
 from handshake_ros.wire.converters import CODECS, decode, encode
 from handshake_ros.wire.errors import WireError
@@ -152,6 +152,26 @@ def test_joint_trajectories_are_written_and_read_as_rosbags_does(names, points):
     times = np.concatenate([[0.0], np.cumsum(RNG.uniform(0.01, 0.2, max(points - 1, 0)))])[:points]
     value = ArmTrajectory(12.125, names, times, RNG.normal(size=(points, len(names))))
     _both_ways(value, JOINT_TRAJECTORY, joint_cdr.read_joint_trajectory)
+
+
+@pytest.mark.parametrize('frame_id', ['', 'a', 'ab', 'abc', 'base', 'base_link', 'torso_lift',
+                                      'épaule'])
+def test_point_stamped_is_written_and_read_as_rosbags_does(frame_id):
+    # Every length of the frame id modulo 8: the point's padding from 0 to 7 bytes.
+    value = HandPoint(1_700_000_000.75, frame_id, RNG.normal(size=3))
+    _both_ways(value, POINT_STAMPED, point_stamped_cdr.read_point_stamped)
+
+
+def test_point_stamped_bytes_that_do_not_fit_name_the_field():
+    good = to_cdr(HandPoint(2.0, 'base_link', np.array([0.1, 0.2, 0.3])), POINT_STAMPED)
+    with pytest.raises(WireError, match=r'PointStamped: .*point runs past the end'):
+        from_cdr(good[:-8], POINT_STAMPED)
+    with pytest.raises(WireError, match=r'header\.frame_id: a string without its closing'):
+        from_cdr(good.replace(b'link\x00', b'linkk'), POINT_STAMPED)
+    with pytest.raises(WireError, match=r'point\[2\]: not finite'):
+        from_cdr(good[:-8] + struct.pack('<d', np.inf), POINT_STAMPED)
+    with pytest.raises(WireError, match='HandPoint.point'):
+        to_cdr(HandPoint(2.0, 'base_link', np.array([0.1, np.nan, 0.3])), POINT_STAMPED)
 
 
 def test_joint_trajectory_bytes_from_other_publishers_read_past_velocities():

@@ -3,8 +3,9 @@
 Both runtimes send every message through these (the ros runtime hands rclpy the bytes),
 so what the in-process tests exercise is what crosses DDS on a ROS machine (rosbags'
 Jazzy typestore, little-endian CDR). The messages of every frame, PoseArrays (the camera
-frame, the skeleton), JointState and JointTrajectory, are written and read without
-rosbags' message objects (wire/pose_array_cdr.py, wire/joint_cdr.py), to the same bytes.
+frame, the skeleton), JointState, JointTrajectory and PointStamped, are written and read
+without rosbags' message objects (wire/pose_array_cdr.py, wire/joint_cdr.py,
+wire/point_stamped_cdr.py), to the same bytes.
 """
 import struct
 

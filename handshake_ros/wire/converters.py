@@ -29,7 +29,7 @@ from handshake_ros.core.messages import (ArmTrajectory, CameraBodies, HandPoint,
                                          JointStates, LAYOUTS, Skeleton)
 from handshake_ros.nodes.topics import (JOINT_ANGLES_WITH_SPEED, JOINT_STATE, JOINT_TRAJECTORY,
                                         MARKER_ARRAY, POINT_STAMPED, POSE_ARRAY)
-from handshake_ros.wire import joint_cdr, pose_array_cdr
+from handshake_ros.wire import joint_cdr, point_stamped_cdr, pose_array_cdr
 from handshake_ros.wire.backend import join_seconds, split_seconds
 from handshake_ros.wire.errors import WireError
 
@@ -80,7 +80,8 @@ class Codec:
     decode: Optional[Callable]
     #: value -> CDR bytes and CDR bytes -> value (None for bytes it leaves to rosbags:
     #: not little-endian), for the types sent every frame, written without rosbags'
-    #: message objects (wire/pose_array_cdr.py, wire/joint_cdr.py); wire/cdr.py uses
+    #: message objects (wire/pose_array_cdr.py, wire/joint_cdr.py,
+    #: wire/point_stamped_cdr.py); wire/cdr.py uses
     #: them where given, else `encode` / `decode` and rosbags.
     write_cdr: Optional[Callable] = None
     read_cdr: Optional[Callable] = None
@@ -411,10 +412,30 @@ def encode_hand_point(value, backend):
                         point=_point(backend, point))
 
 
+def hand_point_from_fields(stamp, frame_id, xyz):
+    """The HandPoint of a PointStamped's stamp, frame and point (x, y, z)."""
+    return HandPoint(stamp=stamp, frame_id=frame_id, point=_array(xyz, (3,), 'point'))
+
+
 def decode_hand_point(message):
     point = message.point
-    return HandPoint(stamp=_stamp(message.header), frame_id=message.header.frame_id,
-                     point=_array((point.x, point.y, point.z), (3,), 'point'))
+    return hand_point_from_fields(_stamp(message.header), message.header.frame_id,
+                                  (point.x, point.y, point.z))
+
+
+def write_hand_point(value):
+    point = _array(value.point, (3,), 'HandPoint.point')
+    return point_stamped_cdr.write_point_stamped(
+        *split_seconds(value.stamp, 'HandPoint.stamp'),
+        _frame_id(value.frame_id, 'HandPoint.frame_id'), point.tolist())
+
+
+def read_hand_point(data):
+    fields = point_stamped_cdr.read_point_stamped(data)
+    if fields is None:
+        return None
+    sec, nanosec, frame_id, xyz = fields
+    return hand_point_from_fields(join_seconds(sec, nanosec), frame_id, xyz)
 
 
 # ---------------------------------------------------------------- JointStates
@@ -620,7 +641,8 @@ CODECS = {(codec.domain_type, codec.ros_type): codec for codec in (
     Codec(CameraBodies, POSE_ARRAY, encode_camera_poses, decode_camera_poses,
           write_camera_poses, read_camera_poses),
     Codec(CameraBodies, MARKER_ARRAY, encode_camera_markers, decode_camera_markers),
-    Codec(HandPoint, POINT_STAMPED, encode_hand_point, decode_hand_point),
+    Codec(HandPoint, POINT_STAMPED, encode_hand_point, decode_hand_point,
+          write_hand_point, read_hand_point),
     Codec(JointStates, JOINT_STATE, encode_joint_states, decode_joint_states,
           write_joint_states, read_joint_states),
     Codec(ArmTrajectory, JOINT_TRAJECTORY, encode_arm_trajectory, decode_arm_trajectory,

@@ -52,17 +52,14 @@ def read_header(data, ros_type):
 
 
 class CdrWriter:
-    """CDR after the encapsulation: each primitive aligned to its size from there."""
+    """A stamped message's CDR, from its header (`write_header`) on: each primitive
+    aligned to its size from the end of the encapsulation."""
 
-    def __init__(self):
-        self.data = bytearray(CDR_LE)
+    def __init__(self, sec, nanosec, frame_id):
+        self.data = bytearray(write_header(sec, nanosec, frame_id))
 
     def align(self, size):
         self.data += bytes(-(len(self.data) - len(CDR_LE)) % size)
-
-    def time(self, sec, nanosec):
-        self.align(4)
-        self.data += _TIME.pack(sec, nanosec)
 
     def count(self, count):
         self.align(4)
@@ -96,10 +93,11 @@ def _field(what):
 
 
 class CdrReader:
-    """Reads what CdrWriter writes; WireError names the type and the field that does not fit."""
+    """Reads what CdrWriter writes, from after the header; WireError names the type and
+    the field that does not fit."""
 
-    def __init__(self, data, ros_type):
-        self.data, self.ros_type, self.offset = data, ros_type, len(CDR_LE)
+    def __init__(self, data, ros_type, offset):
+        self.data, self.ros_type, self.offset = data, ros_type, offset
         self._floats = {}
 
     def fail(self, what):
@@ -123,18 +121,8 @@ class CdrReader:
         self.align(4)
         return UINT32.unpack_from(self.data, self._take(UINT32.size, what))[0]
 
-    def string(self, what):
-        length = self.count(what)
-        start = self._take(length, what)
-        if length == 0 or self.data[start + length - 1] != 0:
-            self.fail(f'{_field(what)}: a string without its closing NUL')
-        try:
-            return bytes(self.data[start:start + length - 1]).decode('utf-8')
-        except UnicodeDecodeError as error:
-            self.fail(f'{_field(what)}: {error}')
-
     def strings(self, what):
-        """A string sequence; `string` inlined (names come with every message)."""
+        """A string sequence (names come with every message)."""
         data, size, texts = self.data, len(self.data), []
         # Each string takes at least 5 bytes, so a corrupted count fails within the data.
         for k in range(self.count(what)):
@@ -178,7 +166,10 @@ class CdrReader:
 
 
 def cdr_reader(data, ros_type):
-    """A CdrReader, or None for bytes that are not little-endian CDR (rosbags reads those)."""
-    if len(data) < len(CDR_LE) or bytes(data[:2]) != CDR_LE[:2]:
+    """(sec, nanosec, frame_id, a CdrReader past the header) of a stamped message's bytes,
+    or None for bytes that are not little-endian CDR (rosbags reads those)."""
+    header = read_header(data, ros_type)
+    if header is None:
         return None
-    return CdrReader(data, ros_type)
+    sec, nanosec, frame_id, end = header
+    return sec, nanosec, frame_id, CdrReader(data, ros_type, end)

@@ -221,12 +221,17 @@ def write_skeleton_poses(value):
     return pose_array_cdr.write(*skeleton_pose_fields(value))
 
 
-def read_skeleton_poses(data):
-    fields = pose_array_cdr.read(data)
+def _stamped(fields, build):
+    """build(stamp, *rest) of a struct reader's (sec, nanosec, *rest), or None where the
+    reader left the bytes to rosbags."""
     if fields is None:
         return None
-    sec, nanosec, frame_id, positions = fields
-    return skeleton_from_poses(join_seconds(sec, nanosec), frame_id, positions)
+    sec, nanosec, *rest = fields
+    return build(join_seconds(sec, nanosec), *rest)
+
+
+def read_skeleton_poses(data):
+    return _stamped(pose_array_cdr.read(data), skeleton_from_poses)
 
 
 def decode_skeleton_poses(message):
@@ -317,11 +322,7 @@ def write_camera_poses(value):
 
 
 def read_camera_poses(data):
-    fields = pose_array_cdr.read(data)
-    if fields is None:
-        return None
-    sec, nanosec, frame_id, positions = fields
-    return camera_bodies_from_poses(join_seconds(sec, nanosec), frame_id, positions)
+    return _stamped(pose_array_cdr.read(data), camera_bodies_from_poses)
 
 
 def decode_camera_poses(message):
@@ -431,11 +432,7 @@ def write_hand_point(value):
 
 
 def read_hand_point(data):
-    fields = point_stamped_cdr.read_point_stamped(data)
-    if fields is None:
-        return None
-    sec, nanosec, frame_id, xyz = fields
-    return hand_point_from_fields(join_seconds(sec, nanosec), frame_id, xyz)
+    return _stamped(point_stamped_cdr.read_point_stamped(data), hand_point_from_fields)
 
 
 # ---------------------------------------------------------------- JointStates

@@ -19,9 +19,7 @@ from handshake_ros.wire.cdr_fields import CDR_LE, cdr_reader, CdrWriter, UINT32
 
 def write_joint_state(sec, nanosec, frame_id, names, positions, velocities):
     """CDR bytes of a JointState (effort empty) from checked fields (float64 arrays)."""
-    writer = CdrWriter()
-    writer.time(sec, nanosec)
-    writer.string(frame_id)
+    writer = CdrWriter(sec, nanosec, frame_id)
     writer.strings(names)
     writer.float64s(positions)
     writer.float64s(velocities)
@@ -32,11 +30,10 @@ def write_joint_state(sec, nanosec, frame_id, names, positions, velocities):
 def read_joint_state(data):
     """(sec, nanosec, frame_id, names, positions, velocities) of JointState bytes (tuples of
     floats; effort is read past), or None if they are not little-endian CDR."""
-    reader = cdr_reader(data, JOINT_STATE)
-    if reader is None:
+    header = cdr_reader(data, JOINT_STATE)
+    if header is None:
         return None
-    sec, nanosec = reader.time('header.stamp')
-    frame_id = reader.string('header.frame_id')
+    sec, nanosec, frame_id, reader = header
     names = reader.strings('name')
     positions = reader.float64s('position')
     velocities = reader.float64s('velocity')
@@ -66,9 +63,7 @@ def _points_layout(shifted, points, joints):
 def write_joint_trajectory(sec, nanosec, frame_id, names, durations, positions):
     """CDR bytes of a JointTrajectory from checked fields: `durations` (sec, nanosec) per
     point, `positions` (points, joints) float64; velocities, accelerations, effort empty."""
-    writer = CdrWriter()
-    writer.time(sec, nanosec)
-    writer.string(frame_id)
+    writer = CdrWriter(sec, nanosec, frame_id)
     writer.strings(names)
     points, joints = positions.shape
     writer.count(points)
@@ -88,11 +83,10 @@ def read_joint_trajectory(data):
     """(sec, nanosec, frame_id, names, rows, durations) of JointTrajectory bytes, a row of
     positions (a tuple of floats) and a (sec, nanosec) per point, or None if the bytes are
     not little-endian CDR. The points' velocities, accelerations and effort are read past."""
-    reader = cdr_reader(data, JOINT_TRAJECTORY)
-    if reader is None:
+    header = cdr_reader(data, JOINT_TRAJECTORY)
+    if header is None:
         return None
-    sec, nanosec = reader.time('header.stamp')
-    frame_id = reader.string('header.frame_id')
+    sec, nanosec, frame_id, reader = header
     names = reader.strings('joint_names')
     points = reader.count('points')
     fields = _uniform_points(reader, points)
